@@ -176,6 +176,28 @@ impl C3Planner {
         solver.set_lcs(vec![req.lcs.clone()]).map_err(controller)?;
         solver.solve(req.x).map_err(controller)
     }
+
+    /// [`Planner::plan`], showing each successful solve's full [`C3Solution`] to `observe`
+    /// before it is reduced to the runner's [`Plan`].
+    ///
+    /// The runner's [`SolveStats`] keep η per projection but not f*, ρ̂, status or rank per
+    /// knot; a caller that records those (the `reproduce` harness) observes them here, so
+    /// its run applies exactly the inputs of a plain `C3Planner` run. `observe` is not
+    /// called when the solve fails.
+    pub fn plan_observed(
+        &mut self,
+        req: &PlanRequest<'_>,
+        observe: impl FnOnce(&C3Solution),
+    ) -> PlanOutcome {
+        match self.solve(req) {
+            Ok(sol) => {
+                observe(&sol);
+                let stats = solve_stats(&sol);
+                PlanOutcome::Planned(Plan { u: sol.u0, states: sol.x, stats })
+            }
+            Err(e) => PlanOutcome::Failed { reason: e.to_string(), stats: SolveStats::default() },
+        }
+    }
 }
 
 /// Timings and statistics of a `c3-admm` solution in the runner's form.
@@ -211,12 +233,6 @@ impl Planner for C3Planner {
     }
 
     fn plan(&mut self, req: &PlanRequest<'_>) -> PlanOutcome {
-        match self.solve(req) {
-            Ok(sol) => {
-                let stats = solve_stats(&sol);
-                PlanOutcome::Planned(Plan { u: sol.u0, states: sol.x, stats })
-            }
-            Err(e) => PlanOutcome::Failed { reason: e.to_string(), stats: SolveStats::default() },
-        }
+        self.plan_observed(req, |_| {})
     }
 }

@@ -9,6 +9,7 @@ pub mod finger_gaiting;
 mod model;
 pub mod output;
 pub mod pivoting;
+pub mod plot;
 pub mod runner;
 mod success;
 

@@ -3,7 +3,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -11,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{BoundTarget, ScenarioKind};
 use crate::error::ScenarioError;
+use crate::plot::{self, DrawResult, Figure};
 use crate::runner::RunResult;
 use crate::success::Check;
 
@@ -198,120 +198,66 @@ pub fn write_solve_records(r: &RunResult, path: &Path) -> Result<(), ScenarioErr
     w.flush().map_err(|e| out_err(path, e))
 }
 
-static FONT: OnceLock<bool> = OnceLock::new();
-
-/// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once per process).
-fn ensure_font() -> Result<(), String> {
-    let ok = *FONT.get_or_init(|| {
-        plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/DejaVuSans.ttf")),
-        )
-        .is_ok()
-    });
-    if ok { Ok(()) } else { Err("the bundled font could not be loaded".into()) }
-}
-
 /// Plots the scenario's position states against their goals (and, for finger gaiting, the
 /// finger bounds) to `path`; the extension picks the format (`.png` or `.svg`).
 pub fn plot_states(r: &RunResult, path: &Path) -> Result<(), ScenarioError> {
-    ensure_font().map_err(|e| out_err(path, e))?;
     let panels = r.config.scenario.plotted_states().len();
-    let size = (1000, 260 * panels as u32);
-    let is_svg = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
-    if is_svg {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        draw(r, &root).map_err(|e| out_err(path, e))?;
-        root.present().map_err(|e| out_err(path, e))
-    } else {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw(r, &root).map_err(|e| out_err(path, e))?;
-        root.present().map_err(|e| out_err(path, e))
-    }
+    plot::render(path, (1000, 260 * panels as u32), &StatesFigure(r))
+        .map_err(|e| out_err(e.path(), e.reason()))
 }
 
-type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+/// One panel per plotted state of a run.
+struct StatesFigure<'a>(&'a RunResult);
 
-fn draw<DB: DrawingBackend>(r: &RunResult, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-    root.fill(&WHITE)?;
-    let kind = r.config.scenario;
-    let idx = kind.plotted_states();
-    let areas = root.split_evenly((idx.len(), 1));
-    let t_end = r.times.last().copied().unwrap_or(1.0).max(1e-9);
-    let title = format!(
-        "{} — {} (seed {}, σ = {})",
-        kind, r.method, r.config.run.seed, r.config.run.noise_sigma
-    );
-    for (panel, (&i, area)) in idx.iter().zip(&areas).enumerate() {
-        let goal = r.config.mpc.goal[i];
-        let series: Vec<(f64, f64)> = r
-            .times
-            .iter()
-            .zip(&r.states)
-            .filter(|(_, x)| x[i].is_finite())
-            .map(|(t, x)| (*t, x[i]))
-            .collect();
-        let bounds: Vec<(f64, f64)> = r
-            .config
-            .mpc
-            .bounds
-            .iter()
-            .filter(|b| b.target == BoundTarget::State && b.index == i)
-            .map(|b| (b.lower, b.upper))
-            .collect();
-        let mut lo = series.iter().map(|p| p.1).fold(goal, f64::min);
-        let mut hi = series.iter().map(|p| p.1).fold(goal, f64::max);
-        for &(l, u) in &bounds {
-            lo = lo.min(l);
-            hi = hi.max(u);
-        }
-        let pad = 0.08 * (hi - lo).max(1e-3);
-        let name = kind.state_names()[i];
-        let mut builder = ChartBuilder::on(area);
-        builder.margin(8).x_label_area_size(32).y_label_area_size(60);
-        if panel == 0 {
-            builder.caption(&title, ("sans-serif", 20));
-        }
-        let mut chart = builder.build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
-        chart
-            .configure_mesh()
-            .x_desc("t [s]")
-            .y_desc(name)
-            .label_style(("sans-serif", 13))
-            .draw()?;
-        chart
-            .draw_series(LineSeries::new(series, BLUE.stroke_width(2)))?
-            .label(name)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(0.0, goal), (t_end, goal)],
-                8,
-                5,
-                RED.stroke_width(2),
-            ))?
-            .label("goal")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-        for (l, u) in bounds {
-            for v in [l, u] {
-                chart.draw_series(DashedLineSeries::new(
-                    vec![(0.0, v), (t_end, v)],
-                    4,
-                    4,
-                    BLACK.mix(0.5).stroke_width(1),
-                ))?;
+impl Figure for StatesFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let r = self.0;
+        root.fill(&WHITE)?;
+        let kind = r.config.scenario;
+        let idx = kind.plotted_states();
+        let areas = root.split_evenly((idx.len(), 1));
+        let t_end = r.times.last().copied().unwrap_or(1.0).max(1e-9);
+        let title = format!(
+            "{} — {} (seed {}, σ = {})",
+            kind, r.method, r.config.run.seed, r.config.run.noise_sigma
+        );
+        for (panel, (&i, area)) in idx.iter().zip(&areas).enumerate() {
+            let goal = r.config.mpc.goal[i];
+            let series = plot::state_series(&r.times, &r.states, i);
+            let bounds: Vec<(f64, f64)> = r
+                .config
+                .mpc
+                .bounds
+                .iter()
+                .filter(|b| b.target == BoundTarget::State && b.index == i)
+                .map(|b| (b.lower, b.upper))
+                .collect();
+            let mut lo = series.iter().map(|p| p.1).fold(goal, f64::min);
+            let mut hi = series.iter().map(|p| p.1).fold(goal, f64::max);
+            for &(l, u) in &bounds {
+                lo = lo.min(l);
+                hi = hi.max(u);
             }
+            let name = kind.state_names()[i];
+            let mut builder = ChartBuilder::on(area);
+            builder.margin(8).x_label_area_size(32).y_label_area_size(60);
+            if panel == 0 {
+                builder.caption(&title, ("sans-serif", 20));
+            }
+            let mut chart = builder.build_cartesian_2d(0.0..t_end, plot::padded(lo, hi))?;
+            chart
+                .configure_mesh()
+                .x_desc("t [s]")
+                .y_desc(name)
+                .label_style(("sans-serif", 13))
+                .draw()?;
+            plot::labelled_line(&mut chart, series, BLUE.stroke_width(2), name)?;
+            plot::goal_line(&mut chart, t_end, goal, "goal")?;
+            plot::bound_lines(&mut chart, t_end, bounds)?;
+            plot::legend(&mut chart, 13, SeriesLabelPosition::UpperRight, 0.8)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        Ok(())
     }
-    Ok(())
 }
 
 /// Writes `trajectory.csv`, `solves.jsonl`, `summary.json`, `states.png` and `states.svg`

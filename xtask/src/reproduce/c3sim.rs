@@ -2,25 +2,21 @@
 //! seeded noise, re-planning) whose controller is C3 from `c3-admm` with the job's
 //! projection method, recording every projection of every ADMM iteration.
 //!
-//! The controller is built exactly as `c3-scenarios`' own [`c3_scenarios::C3Planner`]
-//! builds it (same [`c3_scenarios::c3_options`], costs, bounds and Q switch; the test
-//! `recording_planner_applies_the_scenario_planners_inputs` checks that both apply the same
-//! inputs), but keeps each solve's full [`C3Solution`] statistics, which the scenario
-//! runner's summary does not carry: f* and ρ̂ per knot, not only η.
+//! The controller is `c3-scenarios`' own [`c3_scenarios::C3Planner`] (same
+//! [`c3_scenarios::c3_options`], costs, bounds and Q switch), observed through
+//! [`C3Planner::plan_observed`] to keep each solve's full [`C3Solution`] statistics, which
+//! the scenario runner's summary does not carry: f* and ρ̂ per knot, not only η. The test
+//! `recording_planner_applies_the_scenario_planners_inputs` checks that observing changes
+//! none of the applied inputs.
 
 use std::time::Instant;
 
-use c3_admm::{
-    BoundTarget as C3Bound, C3Costs, C3Problem, C3Solution, C3Solver, LinearBound,
-    ProjectionMethod, ProjectionStatus,
-};
-use c3_scenarios::config::{BoundTarget, ModelParams, TerminalCost};
+use c3_admm::{C3Solution, ProjectionMethod, ProjectionStatus};
+use c3_scenarios::config::{BoundTarget, ModelParams};
 use c3_scenarios::{
-    PivotingParams, Plan, PlanOutcome, PlanRequest, Planner, RunResult, ScenarioConfig,
-    ScenarioKind, ScenarioModel, SolveStats, c3_options, parse_method, solve_stats,
+    C3Planner, PivotingParams, PlanOutcome, PlanRequest, Planner, RunResult, ScenarioConfig,
+    ScenarioKind, c3_options, parse_method,
 };
-use faer::Mat;
-use lcs_model::{ContactModel, Lcs};
 
 use crate::reproduce::config::{Friction, Job, Scenario};
 use crate::reproduce::error::ReproduceError;
@@ -158,49 +154,6 @@ fn run_record(
     }
 }
 
-fn diag(v: &[f64]) -> Mat<f64> {
-    Mat::from_fn(v.len(), v.len(), |i, j| if i == j { v[i] } else { 0.0 })
-}
-
-/// The C3 solver of a scenario at LCS `lcs` with stage cost diagonal `q_diag`, as
-/// `c3-scenarios` builds it.
-fn build_solver(
-    config: &ScenarioConfig,
-    method: ProjectionMethod,
-    lcs: &Lcs,
-    q_diag: &[f64],
-) -> Result<C3Solver, String> {
-    let m = &config.mpc;
-    let q = diag(q_diag);
-    let r = diag(&m.r);
-    let q_n = match &m.terminal {
-        TerminalCost::Stage => q.clone(),
-        TerminalCost::Diag(d) => diag(d),
-        TerminalCost::Dare => {
-            c3_scenarios::dare::solve_dare(lcs.a(), lcs.b(), &q, &r).map_err(|e| e.to_string())?.p
-        }
-    };
-    let costs = C3Costs::uniform(q, r, q_n, m.horizon, 1.0).map_err(|e| e.to_string())?;
-    let dims = config.dims();
-    let bounds = m
-        .bounds
-        .iter()
-        .map(|b| match b.target {
-            BoundTarget::State => {
-                LinearBound::entry(C3Bound::State, dims.n_x, b.index, b.lower, b.upper)
-            }
-            BoundTarget::Input => {
-                LinearBound::entry(C3Bound::Input, dims.n_u, b.index, b.lower, b.upper)
-            }
-        })
-        .collect();
-    let problem = C3Problem::new(vec![lcs.clone()], costs)
-        .and_then(|p| p.with_target(vec![m.goal.clone()]))
-        .and_then(|p| p.with_bounds(bounds))
-        .map_err(|e| e.to_string())?;
-    C3Solver::new(problem, c3_options(config, method)).map_err(|e| e.to_string())
-}
-
 fn outcome(s: ProjectionStatus) -> Outcome {
     match s {
         ProjectionStatus::Optimal => Outcome::Optimal,
@@ -211,11 +164,12 @@ fn outcome(s: ProjectionStatus) -> Outcome {
 }
 
 /// C3 as the closed loop's controller, keeping an [`IterationRecord`] per ADMM iteration.
+///
+/// A [`C3Planner`] with an observer: every solve goes through
+/// [`C3Planner::plan_observed`], so the recorded run applies the same inputs as a plain
+/// `C3Planner` run (δ resets included) while keeping f*, ρ̂, status and rank per knot.
 pub struct RecordingPlanner<'a> {
-    method: ProjectionMethod,
-    switch_time_s: f64,
-    early: C3Solver,
-    late: Option<C3Solver>,
+    inner: C3Planner,
     progress: &'a (dyn Fn(usize) + Sync),
     solves: usize,
     /// The records so far.
@@ -225,7 +179,7 @@ pub struct RecordingPlanner<'a> {
 impl std::fmt::Debug for RecordingPlanner<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RecordingPlanner")
-            .field("method", &self.method)
+            .field("method", &self.inner.method())
             .field("iterations", &self.iterations.len())
             .finish_non_exhaustive()
     }
@@ -238,88 +192,54 @@ impl<'a> RecordingPlanner<'a> {
         method: ProjectionMethod,
         progress: &'a (dyn Fn(usize) + Sync),
     ) -> Result<Self, String> {
-        config.validate().map_err(|e| e.to_string())?;
-        let model = ScenarioModel::new(config, config.mpc.dt).map_err(|e| e.to_string())?;
-        let lcs = model
-            .linearize(&config.x0, &vec![0.0; config.dims().n_u])
-            .map_err(|e| e.to_string())?;
-        let early = build_solver(config, method, &lcs, &config.mpc.q)?;
-        let late = match &config.mpc.q_late {
-            Some(q) => Some(build_solver(config, method, &lcs, q)?),
-            None => None,
-        };
-        Ok(Self {
-            method,
-            switch_time_s: config.mpc.q_switch_time_s,
-            early,
-            late,
-            progress,
-            solves: 0,
-            iterations: Vec::new(),
-        })
+        let inner = C3Planner::new(config, method).map_err(|e| e.to_string())?;
+        Ok(Self { inner, progress, solves: 0, iterations: Vec::new() })
     }
+}
 
-    fn solve(&mut self, req: &PlanRequest<'_>) -> Result<C3Solution, String> {
-        let late = req.time_s + 1e-12 >= self.switch_time_s;
-        let solver = match (&mut self.late, late) {
-            (Some(s), true) => s,
-            _ => &mut self.early,
-        };
-        solver.set_lcs(vec![req.lcs.clone()]).map_err(|e| e.to_string())?;
-        solver.solve(req.x).map_err(|e| e.to_string())
-    }
-
-    fn record(&mut self, sol: &C3Solution, step: usize) {
-        for (i, stats) in sol.projection_stats.iter().enumerate() {
-            let time_s = sol.timings.projection_step_s.get(i).copied().unwrap_or(f64::NAN);
-            self.iterations.push(IterationRecord {
-                iteration: self.iterations.len(),
-                solve: self.solves,
-                admm_iter: i,
-                step,
-                time_s,
-                projections: stats
-                    .iter()
-                    .enumerate()
-                    .map(|(k, s)| ProjectionRecord {
-                        knot: k,
-                        outcome: outcome(s.status),
-                        objective: s.objective,
-                        lower_bound: s.lower_bound,
-                        time_s: s.time_s,
-                        nodes: s.nodes,
-                        rank: s.rank,
-                    })
-                    .collect(),
-            });
-        }
+/// Appends one [`IterationRecord`] per ADMM iteration of `sol`, the `solve`-th MPC solve at
+/// plant step `step`.
+fn record(iterations: &mut Vec<IterationRecord>, sol: &C3Solution, solve: usize, step: usize) {
+    for (i, stats) in sol.projection_stats.iter().enumerate() {
+        let time_s = sol.timings.projection_step_s.get(i).copied().unwrap_or(f64::NAN);
+        iterations.push(IterationRecord {
+            iteration: iterations.len(),
+            solve,
+            admm_iter: i,
+            step,
+            time_s,
+            projections: stats
+                .iter()
+                .enumerate()
+                .map(|(k, s)| ProjectionRecord {
+                    knot: k,
+                    outcome: outcome(s.status),
+                    objective: s.objective,
+                    lower_bound: s.lower_bound,
+                    time_s: s.time_s,
+                    nodes: s.nodes,
+                    rank: s.rank,
+                })
+                .collect(),
+        });
     }
 }
 
 impl Planner for RecordingPlanner<'_> {
     fn name(&self) -> String {
-        self.method.name().to_string()
+        self.inner.name()
     }
 
     // The runner zeroes δ on the scenario's cadence (pivoting: every 150 plant steps, as the
     // ICRA loop); without forwarding it the recorded run would diverge from `C3Planner`'s.
     fn reset_delta(&mut self) {
-        self.early.reset_delta();
-        if let Some(late) = &mut self.late {
-            late.reset_delta();
-        }
+        self.inner.reset_delta();
     }
 
     fn plan(&mut self, req: &PlanRequest<'_>) -> PlanOutcome {
         (self.progress)(req.step);
-        let outcome = match self.solve(req) {
-            Ok(sol) => {
-                self.record(&sol, req.step);
-                let stats = solve_stats(&sol);
-                PlanOutcome::Planned(Plan { u: sol.u0, states: sol.x, stats })
-            }
-            Err(reason) => PlanOutcome::Failed { reason, stats: SolveStats::default() },
-        };
+        let (iterations, solve) = (&mut self.iterations, self.solves);
+        let outcome = self.inner.plan_observed(req, |sol| record(iterations, sol, solve, req.step));
         self.solves += 1;
         outcome
     }

@@ -2,9 +2,10 @@
 //! per bounded method) and Figure 5 (finger gaiting: object height and finger positions
 //! against time, per method).
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
+use c3_scenarios::plot::{self, DrawResult, Figure, PlotError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -15,65 +16,16 @@ use crate::reproduce::reference::method_title;
 /// η below this is drawn at this value on the log axis (η = 0 means a tight relaxation).
 pub const ETA_FLOOR: f64 = 1e-16;
 
-static FONT: OnceLock<bool> = OnceLock::new();
-
-/// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once per process).
-fn ensure_font(path: &Path) -> Result<(), ReproduceError> {
-    let ok = *FONT.get_or_init(|| {
-        plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/DejaVuSans.ttf")),
-        )
-        .is_ok()
-    });
-    if ok {
-        Ok(())
-    } else {
-        Err(ReproduceError::Plot {
-            path: path.to_path_buf(),
-            message: "the bundled font could not be loaded".into(),
-        })
-    }
-}
-
-type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
-/// Something drawable on any plotters backend.
-trait Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
-}
-
 /// Draws `fig` into `stem.png` and `stem.svg`; returns both paths.
 fn render(
     stem: &Path,
     size: (u32, u32),
     fig: &impl Figure,
 ) -> Result<Vec<PathBuf>, ReproduceError> {
-    // Not `with_extension`: stems such as `…_sigma0.5` contain dots.
-    let with_ext = |ext: &str| {
-        let mut name = stem.as_os_str().to_owned();
-        name.push(ext);
-        PathBuf::from(name)
-    };
-    let png = with_ext(".png");
-    let svg = with_ext(".svg");
-    ensure_font(&png)?;
-    let err = |p: &Path, e: &dyn std::fmt::Display| ReproduceError::Plot {
-        path: p.to_path_buf(),
-        message: e.to_string(),
-    };
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        fig.draw(&root).map_err(|e| err(&png, &e))?;
-        root.present().map_err(|e| err(&png, &e))?;
-    }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        fig.draw(&root).map_err(|e| err(&svg, &e))?;
-        root.present().map_err(|e| err(&svg, &e))?;
-    }
-    Ok(vec![png, svg])
+    plot::render_png_svg(stem, size, fig).map_err(|e: PlotError| ReproduceError::Plot {
+        path: e.path().to_path_buf(),
+        message: e.reason(),
+    })
 }
 
 /// Per iteration index: (mean, max) over the runs' finite values (NaN marks a round that
@@ -110,6 +62,50 @@ struct IterationData {
     eta: Option<Vec<(f64, f64)>>,
 }
 
+/// One log-scale panel of a per-iteration (mean, max) over the runs: the max faint, the
+/// mean bold, each finite value drawn at `drawn(v)`.
+struct MeanMaxPanel<'d> {
+    caption: Option<&'d str>,
+    /// The x axis ends here (the figure's iteration count), shared by both panels.
+    n: f64,
+    y_range: Range<f64>,
+    y_desc: &'d str,
+    color: RGBColor,
+    values: &'d [(f64, f64)],
+    mean_label: String,
+}
+
+impl MeanMaxPanel<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        drawn: impl Fn(f64) -> f64,
+    ) -> DrawResult<DB> {
+        let mut builder = ChartBuilder::on(area);
+        builder.margin(10).x_label_area_size(36).y_label_area_size(80);
+        if let Some(c) = self.caption {
+            builder.caption(c, ("sans-serif", 20));
+        }
+        let mut chart =
+            builder.build_cartesian_2d(0.0..self.n, self.y_range.clone().log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration (ADMM projection round over the horizon)")
+            .y_desc(self.y_desc)
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 13))
+            .draw()?;
+        let line = |pick: fn(&(f64, f64)) -> f64| {
+            points(self.values, pick).into_iter().map(|(i, v)| (i, drawn(v))).collect::<Vec<_>>()
+        };
+        let max_style = self.color.mix(0.35).stroke_width(1);
+        plot::labelled_line(&mut chart, line(|p| p.1), max_style, "max over runs")?;
+        let mean_style = self.color.stroke_width(2);
+        plot::labelled_line(&mut chart, line(|p| p.0), mean_style, self.mean_label.clone())?;
+        plot::legend(&mut chart, 13, SeriesLabelPosition::UpperRight, 0.8)
+    }
+}
+
 impl Figure for IterationData {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         let d = self;
@@ -122,41 +118,16 @@ impl Figure for IterationData {
         let finite_pos = |v: &f64| v.is_finite() && *v > 0.0;
         let t_hi = d.time.iter().map(|p| p.1).filter(finite_pos).fold(1e-9, f64::max) * 2.0;
         let t_lo = d.time.iter().map(|p| p.0).filter(finite_pos).fold(t_hi / 4.0, f64::min) / 2.0;
-        let mut chart = ChartBuilder::on(&areas[0])
-            .margin(10)
-            .caption(&d.title, ("sans-serif", 20))
-            .x_label_area_size(36)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..n, (t_lo..t_hi).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc("iteration (ADMM projection round over the horizon)")
-            .y_desc("time per iteration [s]")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(("sans-serif", 13))
-            .draw()?;
-        let max_style = BLUE.mix(0.35).stroke_width(1);
-        chart
-            .draw_series(LineSeries::new(
-                points(&d.time, |p| p.1).into_iter().map(|(i, v)| (i, positive(v))),
-                max_style,
-            ))?
-            .label("max over runs")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], max_style));
-        chart
-            .draw_series(LineSeries::new(
-                points(&d.time, |p| p.0).into_iter().map(|(i, v)| (i, positive(v))),
-                BLUE.stroke_width(2),
-            ))?
-            .label("mean over runs")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        MeanMaxPanel {
+            caption: Some(&d.title),
+            n,
+            y_range: t_lo..t_hi,
+            y_desc: "time per iteration [s]",
+            color: BLUE,
+            values: &d.time,
+            mean_label: "mean over runs".into(),
+        }
+        .draw(&areas[0], positive)?;
         if let Some(eta) = &d.eta {
             let clamp = |v: f64| if v.is_finite() { v.max(ETA_FLOOR) } else { ETA_FLOOR };
             let hi = eta
@@ -174,40 +145,18 @@ impl Figure for IterationData {
                 .map(clamp)
                 .fold(hi / 1e6, f64::min)
                 .max(ETA_FLOOR);
-            let mut chart = ChartBuilder::on(&areas[1])
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(80)
-                .build_cartesian_2d(0.0..n, (lo..hi).log_scale())?;
-            chart
-                .configure_mesh()
-                .x_desc("iteration (ADMM projection round over the horizon)")
-                .y_desc("suboptimality η (mean over knots)")
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 13))
-                .draw()?;
-            let max_style = RED.mix(0.35).stroke_width(1);
-            chart
-                .draw_series(LineSeries::new(
-                    points(eta, |p| p.1).into_iter().map(|(i, v)| (i, clamp(v))),
-                    max_style,
-                ))?
-                .label("max over runs")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], max_style));
-            chart
-                .draw_series(LineSeries::new(
-                    points(eta, |p| p.0).into_iter().map(|(i, v)| (i, clamp(v))),
-                    RED.stroke_width(2),
-                ))?
-                .label(format!("mean over runs (η < {ETA_FLOOR:.0e} drawn at {ETA_FLOOR:.0e})"))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
+            MeanMaxPanel {
+                caption: None,
+                n,
+                y_range: lo..hi,
+                y_desc: "suboptimality η (mean over knots)",
+                color: RED,
+                values: eta,
+                mean_label: format!(
+                    "mean over runs (η < {ETA_FLOOR:.0e} drawn at {ETA_FLOOR:.0e})"
+                ),
+            }
+            .draw(&areas[1], clamp)?;
         }
         Ok(())
     }
@@ -275,21 +224,20 @@ impl Figure for FingerPanels {
         let areas = root.split_evenly((panels.len().max(1), 1));
         for (p, area) in panels.iter().zip(&areas) {
             let t_end = p.times.last().copied().unwrap_or(1.0).max(1e-9);
+            let series: Vec<_> = FG_SERIES
+                .iter()
+                .map(|&(i, name, color)| (name, color, plot::state_series(&p.times, &p.states, i)))
+                .collect();
             let mut lo = p.goal;
             let mut hi = p.goal;
-            for x in &p.states {
-                for &(i, _, _) in &FG_SERIES {
-                    if let Some(v) = x.get(i).copied().filter(|v| v.is_finite()) {
-                        lo = lo.min(v);
-                        hi = hi.max(v);
-                    }
-                }
+            for &(_, v) in series.iter().flat_map(|s| &s.2) {
+                lo = lo.min(v);
+                hi = hi.max(v);
             }
             for &(_, l, u) in &p.bounds {
                 lo = lo.min(l);
                 hi = hi.max(u);
             }
-            let pad = 0.08 * (hi - lo).max(1e-3);
             let title = format!(
                 "{} — {}",
                 match method_title(&p.method) {
@@ -303,54 +251,19 @@ impl Figure for FingerPanels {
                 .caption(title, ("sans-serif", 17))
                 .x_label_area_size(32)
                 .y_label_area_size(50)
-                .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))?;
+                .build_cartesian_2d(0.0..t_end, plot::padded(lo, hi))?;
             chart
                 .configure_mesh()
                 .x_desc("t [s]")
                 .y_desc("position")
                 .label_style(("sans-serif", 12))
                 .draw()?;
-            for &(i, name, color) in &FG_SERIES {
-                let pts: Vec<(f64, f64)> = p
-                    .times
-                    .iter()
-                    .zip(&p.states)
-                    .filter_map(|(t, x)| {
-                        x.get(i).copied().filter(|v| v.is_finite()).map(|v| (*t, v))
-                    })
-                    .collect();
-                chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?.label(name).legend(
-                    move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    },
-                );
+            for (name, color, pts) in series {
+                plot::labelled_line(&mut chart, pts, color.stroke_width(2), name)?;
             }
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(0.0, p.goal), (t_end, p.goal)],
-                    8,
-                    5,
-                    RED.stroke_width(2),
-                ))?
-                .label("goal height")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-            for &(_, l, u) in &p.bounds {
-                for v in [l, u] {
-                    chart.draw_series(DashedLineSeries::new(
-                        vec![(0.0, v), (t_end, v)],
-                        4,
-                        4,
-                        BLACK.mix(0.5).stroke_width(1),
-                    ))?;
-                }
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .position(SeriesLabelPosition::LowerRight)
-                .draw()?;
+            plot::goal_line(&mut chart, t_end, p.goal, "goal height")?;
+            plot::bound_lines(&mut chart, t_end, p.bounds.iter().map(|&(_, l, u)| (l, u)))?;
+            plot::legend(&mut chart, 12, SeriesLabelPosition::LowerRight, 0.85)?;
         }
         Ok(())
     }
