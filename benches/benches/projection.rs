@@ -8,8 +8,11 @@
 #![allow(clippy::print_stderr, missing_docs)]
 
 use bnb_miqp::{BigMSolver, BnbSettings, CcProblem, CcSolver};
+use c3_admm::ProjectionSetup;
+use c3_benches::{PIVOT_PROJECTIONS, cc_problem, load_projections};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use faer::Mat;
+use lcs_model::Dims;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
@@ -20,65 +23,14 @@ struct Instance {
     big_m: f64,
 }
 
-/// v = (x, λ, u); rows [λ ≥ 0; E x + F λ + H u + c ≥ 0]; pairs (i, n_λ + i).
-fn c3_problem(
-    nx: usize,
-    nl: usize,
-    nu: usize,
-    e: &Mat<f64>,
-    f: &Mat<f64>,
-    h: &Mat<f64>,
-    c: &[f64],
-    u: Mat<f64>,
-) -> CcProblem {
-    let n = nx + nl + nu;
-    let mut a = Mat::<f64>::zeros(2 * nl, n);
-    let mut b = vec![0.0; 2 * nl];
-    for i in 0..nl {
-        a[(i, nx + i)] = 1.0;
-        for k in 0..nx {
-            a[(nl + i, k)] = e[(i, k)];
-        }
-        for k in 0..nl {
-            a[(nl + i, nx + k)] = f[(i, k)];
-        }
-        for k in 0..nu {
-            a[(nl + i, nx + nl + k)] = h[(i, k)];
-        }
-        b[nl + i] = c[i];
-    }
-    CcProblem { u, a, b, pairs: (0..nl).map(|i| (i, nl + i)).collect() }
-}
-
 fn load_public() -> Vec<Instance> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/pivot_projections_public.json");
-    let text = std::fs::read_to_string(path).expect("data/pivot_projections_public.json");
-    let all: Vec<serde_json::Value> = serde_json::from_str(&text).expect("valid JSON");
-    let f64s = |v: &serde_json::Value| -> Vec<f64> {
-        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
-    };
-    all.iter()
-        .map(|p| {
-            let d = |k: &str| p[k].as_u64().unwrap() as usize;
-            let (nx, nl, nu) = (d("n_x"), d("n_lambda"), d("n_u"));
-            let m = |k: &str, r: usize, c: usize| {
-                Mat::from_fn(r, c, |i, j| p[k][i][j].as_f64().unwrap())
-            };
-            let n = nx + nl + nu;
-            Instance {
-                problem: c3_problem(
-                    nx,
-                    nl,
-                    nu,
-                    &m("E", nl, nx),
-                    &m("F", nl, nl),
-                    &m("H", nl, nu),
-                    &f64s(&p["c"]),
-                    m("U", n, n),
-                ),
-                z: f64s(&p["z"]),
-                big_m: p["big_m"].as_f64().unwrap_or(1000.0),
-            }
+    load_projections(PIVOT_PROJECTIONS)
+        .expect("public projections")
+        .iter()
+        .map(|p| Instance {
+            problem: cc_problem(p.setup()),
+            z: p.z().to_vec(),
+            big_m: p.setup().big_m,
         })
         .collect()
 }
@@ -105,7 +57,9 @@ fn random_instances(nl: usize, count: usize, seed: u64) -> Vec<Instance> {
                 if i == j { if i < nx + nl { 100.0 } else { 1.0 } } else { 0.0 }
             });
             let z: Vec<f64> = (0..n).map(|_| r.random_range(-2.0..2.0)).collect();
-            Instance { problem: c3_problem(nx, nl, nu, &e, &f, &h, &c, u), z, big_m: 1000.0 }
+            let dims = Dims { n_x: nx, n_lambda: nl, n_u: nu };
+            let setup = ProjectionSetup::new(dims, e, f, h, c, u, false, 1000.0).expect("setup");
+            Instance { problem: cc_problem(&setup), z, big_m: setup.big_m }
         })
         .collect()
 }

@@ -8,27 +8,20 @@
 //! `cargo bench -p c3-benches --bench relax --features clarabel` (native and clarabel)
 #![allow(clippy::print_stderr, missing_docs)]
 
+use c3_admm::ProjectionProblemData;
+use c3_benches::{PIVOT_PROJECTIONS, load_projections};
 use criterion::{Criterion, criterion_group, criterion_main};
 use moment_relax::{AffineForm, NativeIpm, Polynomial, Pop, Relaxation, SdpProblem, SdpSolver};
-use serde::Deserialize;
 use std::hint::black_box;
 
-#[derive(Deserialize)]
-struct Projection {
-    n_x: usize,
-    n_lambda: usize,
-    n_u: usize,
-    #[serde(rename = "E")]
-    e: Vec<Vec<f64>>,
-    #[serde(rename = "F")]
-    f: Vec<Vec<f64>>,
-    #[serde(rename = "H")]
-    h: Vec<Vec<f64>>,
-    c: Vec<f64>,
-    #[serde(rename = "U")]
-    u: Vec<Vec<f64>>,
-    z: Vec<f64>,
-    big_m: f64,
+/// One public projection in its row form (E, F, H and U as rows), as the relaxations read it.
+struct Projection(ProjectionProblemData);
+
+impl std::ops::Deref for Projection {
+    type Target = ProjectionProblemData;
+    fn deref(&self) -> &ProjectionProblemData {
+        &self.0
+    }
 }
 
 impl Projection {
@@ -108,10 +101,8 @@ impl Projection {
 }
 
 fn instances() -> Vec<Projection> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/pivot_projections_public.json");
-    let text = std::fs::read_to_string(path).expect("data/pivot_projections_public.json");
-    let all: Vec<Projection> = serde_json::from_str(&text).expect("projection JSON");
-    all.into_iter().step_by(6).take(10).collect()
+    let all = load_projections(PIVOT_PROJECTIONS).expect("public projections");
+    all.into_iter().step_by(6).take(10).map(|p| Projection(p.into())).collect()
 }
 
 fn report(name: &str, solver: &mut dyn SdpSolver, sdps: &[SdpProblem]) {

@@ -7,20 +7,18 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use bnb_miqp::{BnbSettings, CcProblem, CcSolver};
+use bnb_miqp::{BnbSettings, CcSolver};
 use c3_admm::ProjectionProblem;
 use c3_admm::projection::sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind};
+use c3_benches::{PIVOT_PROJECTIONS, cc_problem, load_projections};
 use criterion::{Criterion, criterion_group, criterion_main};
-use faer::Mat;
 
 /// Instances spread over the recorded run (one with a loose Proposition 1, several tight).
 const INSTANCES: [usize; 4] = [0, 3, 17, 40];
 
 fn problems() -> Vec<ProjectionProblem> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/pivot_projections_public.json");
-    let text = std::fs::read_to_string(path).expect("public data");
-    let values: Vec<serde_json::Value> = serde_json::from_str(&text).expect("json");
-    INSTANCES.iter().map(|&k| serde_json::from_value(values[k].clone()).expect("problem")).collect()
+    let all = load_projections(PIVOT_PROJECTIONS).expect("public data");
+    INSTANCES.iter().map(|&k| all[k].clone()).collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -50,12 +48,8 @@ fn bench(c: &mut Criterion) {
     let mut exact: Vec<CcSolver> = problems
         .iter()
         .map(|p| {
-            let s = p.setup();
-            let (a, b, pairs) = s.complementarity_rows();
-            let nz = s.dims.n_z();
-            let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
             let settings = BnbSettings { warm_start: false, ..BnbSettings::default() };
-            CcSolver::new(&CcProblem { u, a, b, pairs }, settings).expect("B&B")
+            CcSolver::new(&cc_problem(p.setup()), settings).expect("B&B")
         })
         .collect();
     group.bench_function(format!("miqp-bnb/x{}", INSTANCES.len()), |b| {

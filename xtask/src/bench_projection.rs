@@ -4,8 +4,8 @@
 //! thread, MIPGap 0, same `big_m`) on the same instance file. Prints medians, p99 and the
 //! ratio, and checks that all methods reach the same optimum.
 
-use bnb_miqp::faer::Mat;
 use bnb_miqp::{BigMSolver, BnbSettings, BnbStatus, CcProblem, CcSolver};
+use c3_admm::ProjectionProblem;
 use std::error::Error;
 use std::path::PathBuf;
 use std::process::Command;
@@ -60,58 +60,18 @@ fn f64s(v: &serde_json::Value, what: &str) -> Res<Vec<f64>> {
         .collect()
 }
 
-fn mat(v: &serde_json::Value, r: usize, c: usize, what: &str) -> Res<Mat<f64>> {
-    let rows = v.as_array().ok_or_else(|| format!("{what} is not a list of rows"))?;
-    if rows.len() != r {
-        return Err(format!("{what} has {} rows, expected {r}", rows.len()).into());
-    }
-    let mut m = Mat::<f64>::zeros(r, c);
-    for (i, row) in rows.iter().enumerate() {
-        let row = f64s(row, what)?;
-        if row.len() != c {
-            return Err(format!("{what} row {i} has {} entries, expected {c}", row.len()).into());
-        }
-        for (j, x) in row.into_iter().enumerate() {
-            m[(i, j)] = x;
-        }
-    }
-    Ok(m)
-}
-
-/// v = δ = (x, λ, u); rows [λ ≥ 0; E x + F λ + H u + c ≥ 0]; pairs (i, n_λ + i).
-fn instance(p: &serde_json::Value) -> Res<Instance> {
-    let dim = |k: &str| -> Res<usize> {
-        Ok(p[k].as_u64().ok_or_else(|| format!("missing {k}"))? as usize)
-    };
-    let (nx, nl, nu) = (dim("n_x")?, dim("n_lambda")?, dim("n_u")?);
-    let n = nx + nl + nu;
-    let (e, f, h) =
-        (mat(&p["E"], nl, nx, "E")?, mat(&p["F"], nl, nl, "F")?, mat(&p["H"], nl, nu, "H")?);
-    let c = f64s(&p["c"], "c")?;
-    let mut a = Mat::<f64>::zeros(2 * nl, n);
-    let mut b = vec![0.0; 2 * nl];
-    for i in 0..nl {
-        a[(i, nx + i)] = 1.0;
-        for k in 0..nx {
-            a[(nl + i, k)] = e[(i, k)];
-        }
-        for k in 0..nl {
-            a[(nl + i, nx + k)] = f[(i, k)];
-        }
-        for k in 0..nu {
-            a[(nl + i, nx + nl + k)] = h[(i, k)];
-        }
-        b[nl + i] = *c.get(i).ok_or("c is too short")?;
-    }
+/// One problem of the instance file (formats.md, validated by `c3-admm`'s
+/// [`ProjectionProblem`]) as the exact projection's [`CcProblem`]: v = δ = (x, λ, u), rows
+/// [λ ≥ 0; E x + F λ + H u + c ≥ 0], pairs (i, n_λ + i).
+fn instance(k: usize, p: &serde_json::Value) -> Res<Instance> {
+    let problem: ProjectionProblem =
+        serde_json::from_value(p.clone()).map_err(|e| format!("problem {k}: {e}"))?;
+    let s = problem.setup();
+    let (a, b, pairs) = s.complementarity_rows();
     Ok(Instance {
-        problem: CcProblem {
-            u: mat(&p["U"], n, n, "U")?,
-            a,
-            b,
-            pairs: (0..nl).map(|i| (i, nl + i)).collect(),
-        },
-        z: f64s(&p["z"], "z")?,
-        big_m: p["big_m"].as_f64().unwrap_or(1000.0),
+        problem: CcProblem { u: s.u.clone(), a, b, pairs },
+        z: problem.z().to_vec(),
+        big_m: s.big_m,
         exact: p["exact_objective"].as_f64(),
     })
 }
@@ -178,7 +138,8 @@ pub(crate) fn run(args: &Args) -> Res<()> {
         serde_json::Value::Array(v) => v,
         other => vec![other],
     };
-    let insts: Vec<Instance> = list.iter().map(instance).collect::<Res<_>>()?;
+    let insts: Vec<Instance> =
+        list.iter().enumerate().map(|(k, p)| instance(k, p)).collect::<Res<_>>()?;
     if insts.is_empty() {
         return Err("no problems in the instance file".into());
     }
