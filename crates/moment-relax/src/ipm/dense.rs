@@ -49,6 +49,53 @@ pub(crate) fn mul_add(dst: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f6
     matmul(dst, Accum::Add, a, b, alpha, Par::Seq);
 }
 
+/// dst_ij = f(dst_ij, a_ij) over all entries, column slice by column slice (faer's checked
+/// (i, j) indexing costs more than the arithmetic in these n² loops).
+#[inline]
+pub(crate) fn zip_apply(dst: &mut Mat<f64>, a: &Mat<f64>, mut f: impl FnMut(&mut f64, f64)) {
+    for j in 0..dst.ncols() {
+        for (d, &x) in dst.col_as_slice_mut(j).iter_mut().zip(a.col_as_slice(j)) {
+            f(d, x);
+        }
+    }
+}
+
+/// dst_ij = f(dst_ij, a_ij, b_ij) over all entries.
+#[inline]
+pub(crate) fn zip_apply2(
+    dst: &mut Mat<f64>,
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    mut f: impl FnMut(&mut f64, f64, f64),
+) {
+    for j in 0..dst.ncols() {
+        let (aj, bj) = (a.col_as_slice(j), b.col_as_slice(j));
+        for ((d, &x), &y) in dst.col_as_slice_mut(j).iter_mut().zip(aj).zip(bj) {
+            f(d, x, y);
+        }
+    }
+}
+
+/// Σ_ij f(a_ij, b_ij, c_ij, d_ij).
+#[inline]
+pub(crate) fn zip_sum4(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    c: &Mat<f64>,
+    d: &Mat<f64>,
+    mut f: impl FnMut(f64, f64, f64, f64) -> f64,
+) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        let (aj, bj, cj, dj) =
+            (a.col_as_slice(j), b.col_as_slice(j), c.col_as_slice(j), d.col_as_slice(j));
+        for (((&w, &x), &y), &z) in aj.iter().zip(bj).zip(cj).zip(dj) {
+            s += f(w, x, y, z);
+        }
+    }
+    s
+}
+
 /// m ← ½(m + mᵀ).
 pub(crate) fn symmetrize(m: &mut Mat<f64>) {
     let n = m.nrows();
@@ -187,46 +234,49 @@ pub(crate) fn max_step(linv: &Mat<f64>, d: &Mat<f64>, s: &mut Scratch, cap: f64)
     mul(t.as_mut(), linv.as_ref(), d.as_ref());
     let mut u = s.tmp2.as_mut().submatrix_mut(0, 0, n, n);
     mul(u.as_mut(), t.as_ref(), linv.transpose());
-    // T = L⁻¹DL⁻ᵀ into the flat work array (lower triangle), then bound λ_min(T).
+    // T = L⁻¹DL⁻ᵀ, symmetrized, into the flat work array (both triangles).
     let w = &mut s.flat[..n * n];
     for j in 0..n {
         for i in j..n {
-            w[j * n + i] = 0.5 * (u[(i, j)] + u[(j, i)]);
+            let v = 0.5 * (u[(i, j)] + u[(j, i)]);
+            w[j * n + i] = v;
+            w[i * n + j] = v;
         }
     }
-    let lmin = min_eigenvalue_lower_bound(w, n, &mut s.d, &mut s.e, &mut s.v, &mut s.p);
+    if w.iter().any(|x| !x.is_finite()) {
+        return 0.0;
+    }
+    tridiagonalize(w, n, &mut s.d, &mut s.e, &mut s.v, &mut s.p);
+    let lmin = min_eigenvalue_of_tridiagonal(&s.d[..n], &mut s.e[..n]);
     if lmin.is_nan() {
         return 0.0;
     }
     if lmin >= 0.0 { cap } else { (-1.0 / lmin).min(cap) }
 }
 
-/// A lower bound (within a relative 1e-6) on the smallest eigenvalue of the
-/// symmetric n×n matrix `a` (column-major, lower triangle read, destroyed): Householder reduction to tridiagonal
-/// form, then Sturm-sequence bisection. NaN for non-finite input. Cheaper than a full
-/// eigenvalue solver, and a lower bound is what a safe step length needs.
-pub(crate) fn min_eigenvalue_lower_bound(
+/// Householder reduction of the symmetric n×n matrix `a` (column-major, both triangles
+/// read, destroyed) to tridiagonal form: diagonal in `d`, off-diagonal in `e[..n − 1]`.
+/// Both triangles are kept up to date because full contiguous columns make the matrix–vector
+/// product and the rank-2 update plain axpy loops; at the sizes of moment matrices (n ≤ 50)
+/// that beats both the half-storage version's short strided loops and faer's blocked
+/// routine, whose setup costs more than the arithmetic here.
+fn tridiagonalize(
     a: &mut [f64],
     n: usize,
     d: &mut [f64],
     e: &mut [f64],
     v: &mut [f64],
     p: &mut [f64],
-) -> f64 {
-    if n == 0 {
-        return f64::INFINITY;
-    }
-    if a[..n * n].iter().any(|x| !x.is_finite()) {
-        return f64::NAN;
-    }
+) {
     for k in 0..n.saturating_sub(2) {
         let m = n - k - 1;
+        let off = k + 1;
         // x = A[k+1.., k]; v = x − α e₁ normalized, α = −sign(x₀)‖x‖.
+        let x = &a[k * n + off..k * n + n];
         let mut nx = 0.0;
-        for i in 0..m {
-            let x = a[k * n + k + 1 + i];
-            v[i] = x;
-            nx += x * x;
+        for (vi, &xi) in v[..m].iter_mut().zip(x) {
+            *vi = xi;
+            nx += xi * xi;
         }
         let nx = nx.sqrt();
         d[k] = a[k * n + k];
@@ -241,35 +291,29 @@ pub(crate) fn min_eigenvalue_lower_bound(
         if nv == 0.0 {
             continue;
         }
+        let inv = 1.0 / nv;
         for x in &mut v[..m] {
-            *x /= nv;
+            *x *= inv;
         }
-        // p = A_sub v, K = vᵀp, w = p − K v; A_sub ← A_sub − 2(v wᵀ + w vᵀ), on the lower
-        // triangle only.
-        let off = k + 1;
         let (v, p) = (&v[..m], &mut p[..m]);
+        // p = A_sub v.
         p.fill(0.0);
-        for j in 0..m {
-            let vj = v[j];
-            let col = &a[(off + j) * n + off + j..(off + j) * n + off + m];
-            let (vt, pt) = (&v[j..], &mut p[j..]);
-            let mut acc = 0.0;
-            for ((c, &vi), pi) in col.iter().zip(vt).zip(pt.iter_mut()) {
-                *pi += c * vj;
-                acc += c * vi;
+        for (j, &vj) in v.iter().enumerate() {
+            let col = &a[(off + j) * n + off..(off + j) * n + off + m];
+            for i in 0..m {
+                p[i] += col[i] * vj;
             }
-            // The diagonal was counted twice (once in pᵢ, once in acc).
-            p[j] += acc - col[0] * vj;
         }
+        // w = p − (vᵀp) v (kept in p); A_sub ← A_sub − 2(v wᵀ + w vᵀ).
         let kk: f64 = v.iter().zip(p.iter()).map(|(a, b)| a * b).sum();
         for (pi, &vi) in p.iter_mut().zip(v) {
             *pi -= kk * vi;
         }
         for j in 0..m {
             let (vj, pj) = (2.0 * v[j], 2.0 * p[j]);
-            let col = &mut a[(off + j) * n + off + j..(off + j) * n + off + m];
-            for ((c, &vi), &pi) in col.iter_mut().zip(&v[j..]).zip(&p[j..]) {
-                *c -= vi * pj + pi * vj;
+            let col = &mut a[(off + j) * n + off..(off + j) * n + off + m];
+            for i in 0..m {
+                col[i] -= v[i] * pj + p[i] * vj;
             }
         }
     }
@@ -278,18 +322,38 @@ pub(crate) fn min_eigenvalue_lower_bound(
         e[n - 2] = a[(n - 2) * n + n - 1];
     }
     d[n - 1] = a[(n - 1) * n + n - 1];
-    // Gershgorin interval, then bisection on the Sturm count of eigenvalues below x.
+}
+
+/// A lower bound (within a relative 1e-7) on the smallest eigenvalue of the symmetric
+/// tridiagonal matrix with diagonal `d` and off-diagonal `e[..n − 1]` (`e` is overwritten):
+/// a short bisection on the Sturm count, then Laguerre's method on the characteristic
+/// polynomial from the left. NaN for non-finite input.
+///
+/// For a polynomial with real roots, Laguerre iterates started below the smallest root rise
+/// monotonically and never pass it, so every iterate is a lower bound, which is what a safe
+/// step length needs; near a simple λ_min they converge cubically (bisection gains one bit
+/// per sweep), and a repeated λ_min still converges linearly at a good rate.
+pub(crate) fn min_eigenvalue_of_tridiagonal(d: &[f64], e: &mut [f64]) -> f64 {
+    let n = d.len();
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    if d.iter().chain(&e[..n - 1]).any(|x| !x.is_finite()) {
+        return f64::NAN;
+    }
+    // Gershgorin interval.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for i in 0..n {
         let r = if i > 0 { e[i - 1].abs() } else { 0.0 } + if i + 1 < n { e[i].abs() } else { 0.0 };
         lo = lo.min(d[i] - r);
         hi = hi.max(d[i] + r);
     }
-    // e ← e² once: the Sturm recurrence only uses the squares.
-    for v in &mut e[..n.saturating_sub(1)] {
+    // e ← e² once: the recurrences only use the squares.
+    for v in &mut e[..n - 1] {
         *v *= *v;
     }
-    let (d, e2) = (&d[..n], &e[..n.saturating_sub(1)]);
+    let e2 = &e[..n - 1];
+    let tiny = |x: f64| f64::EPSILON * (1.0 + x.abs());
     let count_below = |x: f64| -> usize {
         let mut c = 0;
         let mut q = d[0] - x;
@@ -297,7 +361,7 @@ pub(crate) fn min_eigenvalue_lower_bound(
             c += 1;
         }
         for (&di, &ei) in d[1..].iter().zip(e2) {
-            let qq = if q == 0.0 { f64::EPSILON * (1.0 + x.abs()) } else { q };
+            let qq = if q == 0.0 { tiny(x) } else { q };
             q = di - x - ei / qq;
             if q < 0.0 {
                 c += 1;
@@ -310,22 +374,66 @@ pub(crate) fn min_eigenvalue_lower_bound(
         return 0.0_f64.max(lo);
     }
     // λ_min ≤ every diagonal entry of T (a Rayleigh quotient), which narrows the bracket.
-    hi = d[..n].iter().fold(hi.min(0.0), |a, &x| a.min(x));
-    // A step length needs λ_min to a few digits only: stop when the bracket is within a
-    // relative 1e-6 of its upper end (λ_min < 0 here, and lo stays a valid lower bound).
+    hi = d.iter().fold(hi.min(0.0), |a, &x| a.min(x));
     let floor = (4.0 * f64::EPSILON * lo.abs().max(hi.abs())).max(f64::MIN_POSITIVE);
-    for _ in 0..200 {
-        if hi - lo <= (1e-6 * hi.abs()).max(floor) {
+    let rel = 1e-7;
+    // No bisection first: from far below the spectrum the Laguerre step is already close to
+    // the distance to λ_min (G ≈ n/|x|, nH − G² ≈ 0), so it homes in within a few steps.
+    // Laguerre's method from lo (below every eigenvalue). The pivots q_i of T − xI = LDLᵀ
+    // give G = Σ_j 1/(λ_j − x) = −Σ q_i'/q_i and H = Σ_j 1/(λ_j − x)² = −Σ (q_i''/q_i −
+    // (q_i'/q_i)²) by differentiating the pivot recurrence.
+    let nf = n as f64;
+    let mut x = lo;
+    for _ in 0..40 {
+        if hi - x <= (rel * hi.abs()).max(floor) {
             break;
         }
-        let mid = 0.5 * (lo + hi);
-        if count_below(mid) >= 1 {
-            hi = mid;
-        } else {
-            lo = mid;
+        let mut q = d[0] - x;
+        let (mut dq, mut ddq) = (-1.0, 0.0);
+        let mut ok = q > 0.0;
+        let (mut g, mut h) = (0.0, 0.0);
+        if ok {
+            g = -dq / q;
+            h = (dq / q) * (dq / q);
+        }
+        for (&di, &ei) in d[1..].iter().zip(e2) {
+            if !ok {
+                break;
+            }
+            let iq = 1.0 / q;
+            let r = ei * iq;
+            let t = dq * iq;
+            let ddqn = r * (ddq - 2.0 * dq * t) * iq;
+            let dqn = -1.0 + r * t;
+            q = di - x - r;
+            ok = q > 0.0;
+            dq = dqn;
+            ddq = ddqn;
+            let iq = 1.0 / q;
+            g -= dq * iq;
+            h -= ddq * iq - (dq * iq) * (dq * iq);
+        }
+        if !ok || g.is_nan() || g <= 0.0 || !g.is_finite() || !h.is_finite() {
+            // x is not strictly below the spectrum in floating point: keep the last bound.
+            break;
+        }
+        let disc = ((nf - 1.0) * (nf * h - g * g)).max(0.0);
+        let step = nf / (g + disc.sqrt());
+        if step.is_nan() || step <= 0.0 {
+            break;
+        }
+        // The iterate is a lower bound in exact arithmetic; shave a relative margin so
+        // rounding cannot push it past λ_min.
+        let nx = (x + step * (1.0 - 1e-10)).min(hi);
+        if nx <= x {
+            break;
+        }
+        x = nx;
+        if step <= rel * x.abs() {
+            break;
         }
     }
-    lo
+    x
 }
 
 /// Largest α ≤ cap with x + α dx ≥ 0 componentwise.
@@ -359,6 +467,16 @@ pub(crate) fn norm2(a: &Mat<f64>) -> f64 {
 mod tests {
     use super::*;
 
+    /// λ_min lower bound of a symmetric matrix through the step-length path: max_step with
+    /// L = I and D = A gives −1/λ_min when λ_min < 0.
+    fn lower_bound_of(a: &Mat<f64>) -> f64 {
+        let n = a.nrows();
+        let mut s = Scratch::new(n, 1);
+        let id = Mat::<f64>::identity(n, n);
+        let alpha = max_step(&id, a, &mut s, f64::INFINITY);
+        if alpha.is_infinite() { 0.0 } else { -1.0 / alpha }
+    }
+
     #[test]
     fn min_eigenvalue_bound_matches_a_full_solver() {
         let mut seed = 7u64;
@@ -370,10 +488,7 @@ mod tests {
             let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
             let a = Mat::<f64>::from_fn(n, n, |i, j| g[(i, j)] + g[(j, i)]);
             let exact = a.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()[0];
-            let mut flat: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
-            let (mut d, mut e, mut v, mut p) =
-                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let lb = min_eigenvalue_lower_bound(&mut flat, n, &mut d, &mut e, &mut v, &mut p);
+            let lb = lower_bound_of(&a);
             if exact >= 0.0 {
                 assert!(lb >= 0.0 || lb >= exact - 1e-9, "n {n}: {lb} vs {exact}");
             } else {
@@ -382,6 +497,29 @@ mod tests {
                     "n {n}: {lb} vs {exact}"
                 );
             }
+        }
+    }
+
+    /// Repeated smallest eigenvalues make Newton-type root finders converge only linearly;
+    /// the Laguerre bound must stay a lower bound and reach 1e-6 anyway.
+    #[test]
+    fn min_eigenvalue_bound_is_safe_on_repeated_eigenvalues() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for (n, mult) in [(6, 2), (25, 3), (25, 8), (40, 5)] {
+            // A = Q diag(λ) Qᵀ with λ_min = −1 repeated `mult` times.
+            let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+            let q = g.qr().compute_Q();
+            let lam: Vec<f64> =
+                (0..n).map(|i| if i < mult { -1.0 } else { 0.5 + 3.0 * rnd().abs() }).collect();
+            let a = Mat::<f64>::from_fn(n, n, |i, j| {
+                (0..n).map(|k| q[(i, k)] * lam[k] * q[(j, k)]).sum::<f64>()
+            });
+            let lb = lower_bound_of(&a);
+            assert!((-1.0 - 1e-6..=-1.0 + 1e-10).contains(&lb), "n {n} mult {mult}: {lb}");
         }
     }
 }

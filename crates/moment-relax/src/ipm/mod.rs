@@ -393,16 +393,12 @@ impl IpmWorkspace {
             let mut pobj = 0.0;
             let mut xz = 0.0;
             for (bw, bm) in self.bw.iter_mut().zip(&self.model.blocks) {
-                let n = bm.n;
-                for j in 0..n {
-                    for i in 0..n {
-                        let v = bm.c[(i, j)] - bw.aty[(i, j)] - bw.z[(i, j)];
-                        bw.rd[(i, j)] = v;
-                        rd2 += v * v;
-                        let w = bw.aty[(i, j)] + bw.z[(i, j)];
-                        cz2 += w * w;
-                    }
-                }
+                bw.rd.copy_from(&bm.c);
+                dense::zip_apply2(&mut bw.rd, &bw.aty, &bw.z, |rd, aty, z| {
+                    *rd -= aty + z;
+                    rd2 += *rd * *rd;
+                    cz2 += (aty + z) * (aty + z);
+                });
                 pobj += dense::inner(&bm.c, &bw.x);
                 xz += dense::inner(&bw.x, &bw.z);
             }
@@ -495,7 +491,13 @@ impl IpmWorkspace {
                 status = SdpStatus::Unbounded;
                 break;
             }
-            if iter >= s.max_iter || !mu.is_finite() || since_best >= 10 {
+            // Once the best iterate already meets the loose tolerances (it would be returned
+            // as Inaccurate), a few non-improving iterations mean the end game has lost
+            // accuracy for good; without such a point, give the method longer to recover.
+            let (bp, bd, bg) = self.best_parts;
+            let best_usable = bp <= loose_feas && bd <= loose_feas && bg <= loose_gap;
+            let patience = if best_usable { 4 } else { 10 };
+            if iter >= s.max_iter || !mu.is_finite() || since_best >= patience {
                 status = SdpStatus::Failed;
                 break;
             }
@@ -516,13 +518,9 @@ impl IpmWorkspace {
             let (ap, ad) = self.step_lengths(1.0);
             let mut xz_aff = 0.0;
             for bw in &mut self.bw {
-                let n = bw.x.nrows();
-                for j in 0..n {
-                    for i in 0..n {
-                        xz_aff += (bw.x[(i, j)] + ap * bw.dx[(i, j)])
-                            * (bw.z[(i, j)] + ad * bw.dz[(i, j)]);
-                    }
-                }
+                xz_aff += dense::zip_sum4(&bw.x, &bw.dx, &bw.z, &bw.dz, |x, dx, z, dz| {
+                    (x + ap * dx) * (z + ad * dz)
+                });
                 bw.dxa.copy_from(&bw.dx);
                 bw.dza.copy_from(&bw.dz);
             }
@@ -553,13 +551,8 @@ impl IpmWorkspace {
                 stall = 0;
             }
             for bw in &mut self.bw {
-                let n = bw.x.nrows();
-                for j in 0..n {
-                    for i in 0..n {
-                        bw.x[(i, j)] += ap * bw.dx[(i, j)];
-                        bw.z[(i, j)] += ad * bw.dz[(i, j)];
-                    }
-                }
+                dense::zip_apply(&mut bw.x, &bw.dx, |x, dx| *x += ap * dx);
+                dense::zip_apply(&mut bw.z, &bw.dz, |z, dz| *z += ad * dz);
                 dense::symmetrize(&mut bw.x);
                 dense::symmetrize(&mut bw.z);
             }
@@ -763,11 +756,7 @@ impl IpmWorkspace {
             match (self.rd_zero, corrector) {
                 (false, true) => {
                     bw.t1.copy_from(&bw.xrd);
-                    for j in 0..bm.n {
-                        for i in 0..bm.n {
-                            bw.t1[(i, j)] += bw.cross[(i, j)];
-                        }
-                    }
+                    dense::zip_apply(&mut bw.t1, &bw.cross, |t, c| *t += c);
                 }
                 (false, false) => bw.t1.copy_from(&bw.xrd),
                 _ => bw.t1.copy_from(&bw.cross),
@@ -805,28 +794,16 @@ impl IpmWorkspace {
         // dZ = Rd − 𝒜ᵀdy.
         adjoint(&self.model, &self.dy, &mut self.bw);
         for bw in &mut self.bw {
-            let n = bw.x.nrows();
-            for j in 0..n {
-                for i in 0..n {
-                    bw.dz[(i, j)] = bw.rd[(i, j)] - bw.adj[(i, j)];
-                }
-            }
+            dense::zip_apply2(&mut bw.dz, &bw.rd, &bw.adj, |dz, rd, adj| *dz = rd - adj);
             // dX = σμG − X − sym((X dZ + [dXa dZa]) G).
             dense::mul(bw.t1.as_mut(), bw.x.as_ref(), bw.dz.as_ref());
             if corrector {
-                for j in 0..n {
-                    for i in 0..n {
-                        bw.t1[(i, j)] += bw.cross[(i, j)];
-                    }
-                }
+                dense::zip_apply(&mut bw.t1, &bw.cross, |t, c| *t += c);
             }
             dense::mul(bw.t2.as_mut(), bw.t1.as_ref(), bw.g.as_ref());
-            for j in 0..n {
-                for i in 0..n {
-                    bw.dx[(i, j)] =
-                        smu * bw.g[(i, j)] - bw.x[(i, j)] - 0.5 * (bw.t2[(i, j)] + bw.t2[(j, i)]);
-                }
-            }
+            dense::symmetrize(&mut bw.t2);
+            dense::zip_apply2(&mut bw.dx, &bw.g, &bw.x, |dx, g, x| *dx = smu * g - x);
+            dense::zip_apply(&mut bw.dx, &bw.t2, |dx, t| *dx -= t);
         }
         for (k, col) in self.model.lp_cols.iter().enumerate() {
             let mut bty = 0.0;
@@ -903,15 +880,11 @@ impl IpmWorkspace {
         );
         adjoint(&self.model, &self.kkt_res, &mut self.bw);
         for bw in &mut self.bw {
-            let n = bw.x.nrows();
             dense::mul(bw.t1.as_mut(), bw.x.as_ref(), bw.adj.as_ref());
             dense::mul(bw.t2.as_mut(), bw.t1.as_ref(), bw.g.as_ref());
-            for j in 0..n {
-                for i in 0..n {
-                    bw.dx[(i, j)] += 0.5 * (bw.t2[(i, j)] + bw.t2[(j, i)]);
-                    bw.dz[(i, j)] -= bw.adj[(i, j)];
-                }
-            }
+            dense::symmetrize(&mut bw.t2);
+            dense::zip_apply(&mut bw.dx, &bw.t2, |dx, t| *dx += t);
+            dense::zip_apply(&mut bw.dz, &bw.adj, |dz, a| *dz -= a);
         }
         for i in 0..m {
             self.dy[i] += self.kkt_res[i];
