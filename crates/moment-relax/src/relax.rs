@@ -108,6 +108,16 @@ pub enum ConstraintOrigin {
         /// The multiplier m.
         multiplier: Monomial,
     },
+    /// X_b[a][b'] = the moment of `monomial` held elsewhere (in block 0 or an earlier
+    /// partial block): an entry of a block added by [`Relaxation::add_moment_block`].
+    PartialMoment {
+        /// The partial block.
+        block: usize,
+        /// Row and column in that block.
+        entry: (usize, usize),
+        /// The monomial m_a·m_b' of that entry.
+        monomial: Monomial,
+    },
     /// A user constraint added after construction (products of affine forms, rows).
     User {
         /// The value returned by the `add_*` call.
@@ -120,6 +130,12 @@ pub enum ConstraintOrigin {
 pub enum BlockKind {
     /// The moment matrix M_k(y).
     Moment,
+    /// A moment matrix over a chosen monomial basis, added by
+    /// [`Relaxation::add_moment_block`] (a partial higher-order block).
+    PartialMoment {
+        /// The basis m_0, …, m_{s−1}: entry (a, b) holds the moment of m_a·m_b.
+        basis: Vec<Monomial>,
+    },
     /// The localizing matrix M_{k−⌈deg g/2⌉}(g·y) of a constraint g ≥ 0.
     Localizing {
         /// Which constraint g (see [`InequalitySource`]).
@@ -151,6 +167,9 @@ pub struct Relaxation {
     order: usize,
     basis: Vec<Monomial>,
     canonical: HashMap<Monomial, (usize, usize)>,
+    /// Moments that block 0 does not hold, at their canonical entry (block, a, b) in a
+    /// partial block.
+    extra: HashMap<Monomial, (usize, usize, usize)>,
     sdp: SdpProblem,
     origins: Vec<ConstraintOrigin>,
     block_kinds: Vec<BlockKind>,
@@ -200,6 +219,7 @@ impl Relaxation {
             order: k,
             basis,
             canonical,
+            extra: HashMap::new(),
             sdp: SdpProblem::new(vec![s], 0, 0),
             origins: Vec::new(),
             block_kinds: vec![BlockKind::Moment],
@@ -349,24 +369,136 @@ impl Relaxation {
     /// L(p) as (A, p₀) with L(p) = tr(A X₀) + p₀; `p` must have degree ≤ 2k and use
     /// variables below n.
     pub fn linear_functional(&self, p: &Polynomial) -> Result<(SymMatrix, f64), RelaxError> {
-        self.check_poly(p, "polynomial")?;
+        self.check_poly(p, "polynomial", false)?;
         Ok(self.functional(p, false))
     }
 
     /// Adds the scalar constraint `lower ≤ L(p) ≤ upper` (no localizing matrix) and returns
-    /// its index among the user constraints.
+    /// its index among the user constraints. Monomials of degree above 2k are allowed when a
+    /// block added by [`Self::add_moment_block`] holds their moment.
     pub fn add_polynomial_constraint(
         &mut self,
         p: &Polynomial,
         lower: f64,
         upper: f64,
     ) -> Result<usize, RelaxError> {
-        self.check_poly(p, "polynomial")?;
-        let (a, c0) = self.functional(p, false);
+        self.check_poly(p, "polynomial", true)?;
+        let in_block0 = p.terms().iter().all(|(m, _)| m.is_one() || self.canonical.contains_key(m));
+        if in_block0 {
+            let (a, c0) = self.functional(p, false);
+            let mut con = SdpConstraint::new(&self.sdp.blocks, lower - c0, upper - c0);
+            check_bounds(&con, "polynomial constraint")?;
+            con.a_blocks[0] = a;
+            return Ok(self.push_user(con));
+        }
+        let (low, high): (Vec<_>, Vec<_>) = p
+            .terms()
+            .iter()
+            .cloned()
+            .partition(|(m, _)| m.is_one() || self.canonical.contains_key(m));
+        let (a, c0) = self.functional(&Polynomial::from_terms(low), false);
         let mut con = SdpConstraint::new(&self.sdp.blocks, lower - c0, upper - c0);
         check_bounds(&con, "polynomial constraint")?;
         con.a_blocks[0] = a;
+        for (m, c) in high {
+            // check_poly has placed every such monomial in a partial block.
+            if let Some(&(blk, i, j)) = self.extra.get(&m) {
+                con.a_blocks[blk].add_entry(i, j, if i == j { c } else { 0.5 * c });
+            }
+        }
         Ok(self.push_user(con))
+    }
+
+    /// Adds a PSD moment block over a chosen monomial basis m_0, …, m_{s−1} (a *partial*
+    /// higher-order relaxation: e.g. [1, x_V, x_i·x_V] for a small variable set V) and
+    /// returns its block index.
+    ///
+    /// Entry (a, b) of the new block X_b is the moment y(m_a·m_b). Moments that block 0 or an
+    /// earlier partial block already holds are tied to it by an equality
+    /// ([`ConstraintOrigin::PartialMoment`]); the others become new moments whose canonical
+    /// entry is the first (a, b), a ≤ b, of this block, and later constraints
+    /// ([`Self::add_polynomial_constraint`]) may use them. The block is valid for every
+    /// relaxation (at a point x, X_b = m(x)m(x)ᵀ ⪰ 0), so it only tightens. Its trace bound is
+    /// `None`: the variable bounds do not bound moments above degree 2k, so a caller that
+    /// wants a safe bound must supply its own (e.g. Σ_a ∏ Bⱼ^{2αⱼ} over a box it knows).
+    ///
+    /// Errors: an empty basis, a variable index ≥ n, a repeated monomial, or a side above
+    /// [`RelaxOptions::max_moment_size`]'s default (400).
+    pub fn add_moment_block(&mut self, basis: &[Monomial]) -> Result<usize, RelaxError> {
+        let n = self.pop.n;
+        let limit = RelaxOptions::default().max_moment_size;
+        if basis.is_empty() {
+            return Err(RelaxError::Shape {
+                field: "basis".into(),
+                expected: "at least one monomial".into(),
+                found: "an empty basis".into(),
+            });
+        }
+        if basis.len() > limit {
+            return Err(RelaxError::TooLarge { size: basis.len(), limit });
+        }
+        let mut seen = HashMap::new();
+        for (k, m) in basis.iter().enumerate() {
+            if m.n_vars_used() > n {
+                return Err(RelaxError::VariableOutOfRange {
+                    field: format!("basis[{k}]"),
+                    var: m.n_vars_used() - 1,
+                    n,
+                });
+            }
+            if let Some(first) = seen.insert(m.clone(), k) {
+                return Err(RelaxError::Shape {
+                    field: format!("basis[{k}]"),
+                    expected: "distinct monomials".into(),
+                    found: format!("a repeat of basis[{first}] = {m}"),
+                });
+            }
+        }
+        let s = basis.len();
+        let blk = self.sdp.blocks.len();
+        self.sdp.blocks.push(s);
+        self.sdp.c_blocks.push(SymMatrix::zeros(s));
+        for con in &mut self.sdp.constraints {
+            con.a_blocks.push(SymMatrix::zeros(s));
+        }
+        self.block_kinds.push(BlockKind::PartialMoment { basis: basis.to_vec() });
+        self.trace_bounds.push(None);
+        let half = |a: usize, b: usize| if a == b { 1.0 } else { 0.5 };
+        for a in 0..s {
+            for b in a..s {
+                let m = basis[a].mul(&basis[b]);
+                let held = if let Some(&(i, j)) = self.canonical.get(&m) {
+                    Some((0, i, j))
+                } else {
+                    self.extra.get(&m).copied()
+                };
+                match held {
+                    None => {
+                        self.extra.insert(m, (blk, a, b));
+                    }
+                    Some((ob, i, j)) => {
+                        let mut con = SdpConstraint::new(&self.sdp.blocks, 0.0, 0.0);
+                        con.a_blocks[blk].add_entry(a, b, half(a, b));
+                        con.a_blocks[ob].add_entry(i, j, -half(i, j));
+                        self.push(
+                            con,
+                            ConstraintOrigin::PartialMoment {
+                                block: blk,
+                                entry: (a, b),
+                                monomial: m,
+                            },
+                        );
+                    }
+                }
+            }
+        }
+        Ok(blk)
+    }
+
+    /// Where the moment of `m` is read: `(block, a, b)`, block 0 for the moment matrix or a
+    /// block added by [`Self::add_moment_block`]; `None` if no block holds it.
+    pub fn moment_location(&self, m: &Monomial) -> Option<(usize, usize, usize)> {
+        self.canonical.get(m).map(|&(a, b)| (0, a, b)).or_else(|| self.extra.get(m).copied())
     }
 
     /// Adds `lower ≤ L(a(x)) ≤ upper` for an affine form (a linear row) and returns its
@@ -457,7 +589,8 @@ impl Relaxation {
         Ok(())
     }
 
-    fn check_poly(&self, p: &Polynomial, what: &str) -> Result<(), RelaxError> {
+    /// With `allow_extra`, monomials above degree 2k pass when a partial block holds them.
+    fn check_poly(&self, p: &Polynomial, what: &str, allow_extra: bool) -> Result<(), RelaxError> {
         for (k, (m, c)) in p.terms().iter().enumerate() {
             check_finite(|| format!("{what}, term {k}, c"), *c)?;
             if m.n_vars_used() > self.pop.n {
@@ -468,12 +601,18 @@ impl Relaxation {
                 });
             }
         }
-        if p.degree() > 2 * self.order {
+        let k2 = 2 * self.order;
+        let held = |m: &Monomial| m.degree() <= k2 || (allow_extra && self.extra.contains_key(m));
+        if let Some((k, (m, _))) = p.terms().iter().enumerate().find(|(_, (m, _))| !held(m)) {
             return Err(RelaxError::DegreeTooHigh {
-                field: what.into(),
-                degree: p.degree(),
+                field: if allow_extra {
+                    format!("{what}, term {k} ({m}: no partial moment block holds it)")
+                } else {
+                    what.into()
+                },
+                degree: m.degree(),
                 order: self.order,
-                max: 2 * self.order,
+                max: k2,
             });
         }
         Ok(())
@@ -724,4 +863,121 @@ fn basis_size(n: usize, k: usize) -> usize {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{NativeIpm, SdpSolver, SdpStatus};
+
+    /// min x₀x₁ + x₁x₂ + x₀x₂ over x ∈ {±1}³ (a MaxCut triangle): the optimum is −1, Shor's
+    /// order-1 bound is −3/2 and the full order-2 relaxation is exact.
+    fn triangle() -> Pop {
+        let x = |i: u16| Polynomial::var(i);
+        let f = &x(0) * &x(1) + &x(1) * &x(2) + &x(0) * &x(2);
+        let mut pop = Pop::new(3, f);
+        for i in 0..3 {
+            pop = pop.equality(&x(i) * &x(i) - 1.0);
+        }
+        pop
+    }
+
+    /// The order-1 relaxation plus one partial block over `basis` and the multiplied
+    /// equalities L((xᵢ² − 1)·m) = 0 for every m with m·xᵢ² held by a block.
+    fn partial(basis: &[Monomial]) -> Relaxation {
+        let pop = triangle();
+        let mut r = Relaxation::new(&pop, 1).expect("order 1");
+        r.add_moment_block(basis).expect("block");
+        let mut mults: Vec<Monomial> =
+            basis.iter().flat_map(|a| basis.iter().map(move |b| a.mul(b))).collect();
+        mults.sort();
+        mults.dedup();
+        for h in &pop.equalities {
+            for m in mults.iter().filter(|m| !m.is_one()) {
+                let hm = h.mul_monomial(m);
+                if hm.terms().iter().all(|(t, _)| r.moment_location(t).is_some()) {
+                    r.add_polynomial_constraint(&hm, 0.0, 0.0).expect("equality");
+                }
+            }
+        }
+        r
+    }
+
+    fn value(r: &Relaxation) -> f64 {
+        let sol = NativeIpm::default().solve(r.sdp()).expect("solve");
+        assert_eq!(sol.status, SdpStatus::Optimal);
+        sol.primal_objective
+    }
+
+    #[test]
+    fn full_partial_block_reproduces_order_two() {
+        let order1 = value(&Relaxation::new(&triangle(), 1).expect("order 1"));
+        let order2 = value(&Relaxation::new(&triangle(), 2).expect("order 2"));
+        assert!((order1 + 1.5).abs() < 1e-6, "Shor {order1}");
+        assert!((order2 + 1.0).abs() < 1e-6, "order 2 {order2}");
+        let r = partial(&Monomial::basis(3, 2));
+        assert_eq!(r.sdp().blocks, vec![4, 10]);
+        assert!(matches!(r.block_kinds()[1], BlockKind::PartialMoment { .. }));
+        assert_eq!(r.trace_bounds()[1], None);
+        let p = value(&r);
+        assert!((p - order2).abs() < 1e-6, "partial {p} vs order 2 {order2}");
+    }
+
+    #[test]
+    fn smaller_blocks_lie_between_the_orders_and_tie_to_block_zero() {
+        // [1, x, x₀x₁]: a proper subset of the order-2 basis.
+        let one = Monomial::one();
+        let v = |i: u16| Monomial::var(i);
+        let basis = vec![one, v(0), v(1), v(2), Monomial::from_vars(vec![0, 1])];
+        let r = partial(&basis);
+        let sol = NativeIpm::default().solve(r.sdp()).expect("solve");
+        assert_eq!(sol.status, SdpStatus::Optimal);
+        let p = sol.primal_objective;
+        assert!((-1.5 - 1e-6..=-1.0 + 1e-6).contains(&p), "partial value {p}");
+        // Every entry of the partial block equals the moment that block 0 holds.
+        let (x0, xb) = (&sol.x_blocks[0], &sol.x_blocks[1]);
+        for a in 0..basis.len() {
+            for b in 0..basis.len() {
+                let m = basis[a].mul(&basis[b]);
+                if let Some((0, i, j)) = r.moment_location(&m) {
+                    assert!((xb[(a, b)] - x0[(i, j)]).abs() < 1e-6, "entry ({a}, {b}) = {m}");
+                }
+            }
+        }
+        // The degree-3 moment x₀²x₁ lives in the new block.
+        let m = Monomial::from_vars(vec![0, 0, 1]);
+        assert!(matches!(r.moment_location(&m), Some((1, _, _))));
+    }
+
+    #[test]
+    fn partial_blocks_share_moments_and_reject_bad_bases() {
+        let pop = triangle();
+        let mut r = Relaxation::new(&pop, 1).expect("order 1");
+        let cube = Monomial::from_vars(vec![0, 1, 2]);
+        let b1 = [Monomial::one(), Monomial::var(0), Monomial::from_vars(vec![1, 2])];
+        let b2 = [Monomial::one(), Monomial::var(1), Monomial::from_vars(vec![0, 2])];
+        assert_eq!(r.add_moment_block(&b1).expect("first"), 1);
+        let before = r.sdp().constraints.len();
+        assert_eq!(r.add_moment_block(&b2).expect("second"), 2);
+        // x₀x₁x₂ is held by block 1, so block 2's copy is tied to it.
+        assert!(matches!(r.moment_location(&cube), Some((1, _, _))));
+        assert!(r.origins()[before..].iter().any(|o| matches!(
+            o,
+            ConstraintOrigin::PartialMoment { block: 2, monomial, .. } if *monomial == cube
+        )));
+        assert!(r.sdp().constraints.iter().all(|c| c.a_blocks.len() == 3));
+        r.sdp().validate().expect("valid SDP");
+        // A degree-6 term nobody holds is refused, naming the term.
+        let x = Polynomial::var(0);
+        let e = r.add_polynomial_constraint(&x.pow(6), 0.0, 0.0).unwrap_err();
+        assert!(matches!(e, RelaxError::DegreeTooHigh { degree: 6, .. }), "{e}");
+        // linear_functional stays on block 0.
+        assert!(r.linear_functional(&Polynomial::monomial(1.0, cube)).is_err());
+        let e = r.add_moment_block(&[]).unwrap_err();
+        assert!(matches!(e, RelaxError::Shape { .. }));
+        let e = r.add_moment_block(&[Monomial::var(0), Monomial::var(0)]).unwrap_err();
+        assert!(matches!(e, RelaxError::Shape { ref field, .. } if field == "basis[1]"), "{e}");
+        let e = r.add_moment_block(&[Monomial::var(7)]).unwrap_err();
+        assert!(matches!(e, RelaxError::VariableOutOfRange { var: 7, n: 3, .. }), "{e}");
+    }
 }
