@@ -195,7 +195,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         ("random (40)", random_cases(40, 7)?),
     ];
     let tight = |per_pair, rlt, bounds| SdpProjectionSettings {
-        tight: TightOptions { per_pair, summed: !per_pair, rlt, bounds },
+        tight: TightOptions { per_pair, summed: !per_pair, rlt, bounds, ..TightOptions::default() },
         ..SdpProjectionSettings::default()
     };
     let mut scaled = SdpProjectionSettings::default();

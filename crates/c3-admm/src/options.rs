@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::C3Error;
 use crate::projection::ProjectionMethod;
+use crate::projection::sdp::SdpSettings;
 use bnb_miqp::BnbSettings;
 use lcs_model::Dims;
 
@@ -222,6 +223,10 @@ pub struct C3Options {
     pub miqp: BnbSettings,
     /// Settings of `admm`.
     pub admm_projection: AdmmProjectionSettings,
+    /// Settings of `sdp-lcp`, `sdp-miqp` and `sdp-tight`: IPM tolerances and iteration
+    /// limit, the tightening of `sdp-tight` (per-pair products, RLT, bound products,
+    /// partial order-2), rounding and certificate. Default [`SdpSettings::default`].
+    pub sdp: SdpSettings,
 }
 
 impl Default for C3Options {
@@ -248,6 +253,7 @@ impl Default for C3Options {
                 ..BnbSettings::default()
             },
             admm_projection: AdmmProjectionSettings::default(),
+            sdp: SdpSettings::default(),
         }
     }
 }
@@ -286,6 +292,7 @@ impl C3Options {
                 return Err(C3Error::param(name, v, "must be finite and positive"));
             }
         }
+        self.sdp.validate()?;
         Ok(())
     }
 }

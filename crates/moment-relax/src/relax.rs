@@ -136,6 +136,14 @@ pub enum BlockKind {
         /// The basis m_0, …, m_{s−1}: entry (a, b) holds the moment of m_a·m_b.
         basis: Vec<Monomial>,
     },
+    /// A localizing matrix of g ≥ 0 over a chosen monomial basis, added by
+    /// [`Relaxation::add_localizing_block`]: entry (a, b) is L(g·m_a·m_b).
+    PartialLocalizing {
+        /// The polynomial g.
+        g: Polynomial,
+        /// The basis m_0, …, m_{s−1}.
+        basis: Vec<Monomial>,
+    },
     /// The localizing matrix M_{k−⌈deg g/2⌉}(g·y) of a constraint g ≥ 0.
     Localizing {
         /// Which constraint g (see [`InequalitySource`]).
@@ -391,40 +399,97 @@ impl Relaxation {
             con.a_blocks[0] = a;
             return Ok(self.push_user(con));
         }
+        let (a_blocks, c0) = self.functional_blocks(p);
+        let mut con = SdpConstraint::new(&self.sdp.blocks, lower - c0, upper - c0);
+        check_bounds(&con, "polynomial constraint")?;
+        con.a_blocks = a_blocks;
+        Ok(self.push_user(con))
+    }
+
+    /// L(p) on every block (block 0's part as [`Self::functional`] builds it, the moments
+    /// of partial blocks as entries) and the constant; every monomial must be held.
+    fn functional_blocks(&self, p: &Polynomial) -> (Vec<SymMatrix>, f64) {
         let (low, high): (Vec<_>, Vec<_>) = p
             .terms()
             .iter()
             .cloned()
             .partition(|(m, _)| m.is_one() || self.canonical.contains_key(m));
         let (a, c0) = self.functional(&Polynomial::from_terms(low), false);
-        let mut con = SdpConstraint::new(&self.sdp.blocks, lower - c0, upper - c0);
-        check_bounds(&con, "polynomial constraint")?;
-        con.a_blocks[0] = a;
+        let mut blocks: Vec<SymMatrix> =
+            self.sdp.blocks.iter().map(|&d| SymMatrix::zeros(d)).collect();
+        blocks[0] = a;
         for (m, c) in high {
-            // check_poly has placed every such monomial in a partial block.
+            // Callers have checked that a partial block holds every such monomial.
             if let Some(&(blk, i, j)) = self.extra.get(&m) {
-                con.a_blocks[blk].add_entry(i, j, if i == j { c } else { 0.5 * c });
+                blocks[blk].add_entry(i, j, if i == j { c } else { 0.5 * c });
             }
         }
-        Ok(self.push_user(con))
+        (blocks, c0)
     }
 
-    /// Adds a PSD moment block over a chosen monomial basis m_0, …, m_{s−1} (a *partial*
-    /// higher-order relaxation: e.g. [1, x_V, x_i·x_V] for a small variable set V) and
-    /// returns its block index.
+    /// Adds a PSD localizing block of g ≥ 0 over a chosen monomial basis (a partial
+    /// higher-order localizing matrix, e.g. of λᵢ ≥ 0 over [1, x_V]) and returns its block
+    /// index. Entry (a, b) is tied to L(g·m_a·m_b) by an equality
+    /// ([`ConstraintOrigin::Localizing`]), so every moment it uses must already be held by
+    /// block 0 or a block of [`Self::add_moment_block`]. Valid wherever g ≥ 0 holds (at a
+    /// point x the block is g(x)·m(x)m(x)ᵀ); its trace bound is `None`, as for partial
+    /// moment blocks.
     ///
-    /// Entry (a, b) of the new block X_b is the moment y(m_a·m_b). Moments that block 0 or an
-    /// earlier partial block already holds are tied to it by an equality
-    /// ([`ConstraintOrigin::PartialMoment`]); the others become new moments whose canonical
-    /// entry is the first (a, b), a ≤ b, of this block, and later constraints
-    /// ([`Self::add_polynomial_constraint`]) may use them. The block is valid for every
-    /// relaxation (at a point x, X_b = m(x)m(x)ᵀ ⪰ 0), so it only tightens. Its trace bound is
-    /// `None`: the variable bounds do not bound moments above degree 2k, so a caller that
-    /// wants a safe bound must supply its own (e.g. Σ_a ∏ Bⱼ^{2αⱼ} over a box it knows).
-    ///
-    /// Errors: an empty basis, a variable index ≥ n, a repeated monomial, or a side above
-    /// [`RelaxOptions::max_moment_size`]'s default (400).
-    pub fn add_moment_block(&mut self, basis: &[Monomial]) -> Result<usize, RelaxError> {
+    /// Errors: a bad basis (as [`Self::add_moment_block`]), a non-finite coefficient or a
+    /// variable index ≥ n in g, or a product g·m_a·m_b with a moment no block holds.
+    pub fn add_localizing_block(
+        &mut self,
+        g: &Polynomial,
+        basis: &[Monomial],
+    ) -> Result<usize, RelaxError> {
+        self.check_basis(basis)?;
+        let s = basis.len();
+        let mut products = Vec::with_capacity(s * (s + 1) / 2);
+        for a in 0..s {
+            for b in a..s {
+                let gm = g.mul_monomial(&basis[a].mul(&basis[b]));
+                self.check_poly(&gm, &format!("g·basis[{a}]·basis[{b}]"), true)?;
+                products.push(((a, b), gm));
+            }
+        }
+        let blk =
+            self.new_block(s, BlockKind::PartialLocalizing { g: g.clone(), basis: basis.to_vec() });
+        for ((a, b), gm) in products {
+            let (am, c0) = self.functional_blocks(&gm);
+            let mut con = SdpConstraint::new(&self.sdp.blocks, c0, c0);
+            for (dst, src) in con.a_blocks.iter_mut().zip(am) {
+                dst.entries = src.entries.into_iter().map(|(i, j, v)| (i, j, -v)).collect();
+                dst.low_rank = src
+                    .low_rank
+                    .into_iter()
+                    .map(|mut t| {
+                        t.weight = -t.weight;
+                        t
+                    })
+                    .collect();
+            }
+            con.a_blocks[blk].add_entry(a, b, if a == b { 1.0 } else { 0.5 });
+            self.push(con, ConstraintOrigin::Localizing { block: blk, entry: (a, b) });
+        }
+        Ok(blk)
+    }
+
+    /// Appends a PSD block of side `s` (zero in C and in every existing constraint).
+    fn new_block(&mut self, s: usize, kind: BlockKind) -> usize {
+        let blk = self.sdp.blocks.len();
+        self.sdp.blocks.push(s);
+        self.sdp.c_blocks.push(SymMatrix::zeros(s));
+        for con in &mut self.sdp.constraints {
+            con.a_blocks.push(SymMatrix::zeros(s));
+        }
+        self.block_kinds.push(kind);
+        self.trace_bounds.push(None);
+        blk
+    }
+
+    /// A basis of a partial block: non-empty, at most 400 monomials, distinct, variables
+    /// below n.
+    fn check_basis(&self, basis: &[Monomial]) -> Result<(), RelaxError> {
         let n = self.pop.n;
         let limit = RelaxOptions::default().max_moment_size;
         if basis.is_empty() {
@@ -454,15 +519,28 @@ impl Relaxation {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Adds a PSD moment block over a chosen monomial basis m_0, …, m_{s−1} (a *partial*
+    /// higher-order relaxation: e.g. [1, x_V, x_i·x_V] for a small variable set V) and
+    /// returns its block index.
+    ///
+    /// Entry (a, b) of the new block X_b is the moment y(m_a·m_b). Moments that block 0 or an
+    /// earlier partial block already holds are tied to it by an equality
+    /// ([`ConstraintOrigin::PartialMoment`]); the others become new moments whose canonical
+    /// entry is the first (a, b), a ≤ b, of this block, and later constraints
+    /// ([`Self::add_polynomial_constraint`]) may use them. The block is valid for every
+    /// relaxation (at a point x, X_b = m(x)m(x)ᵀ ⪰ 0), so it only tightens. Its trace bound is
+    /// `None`: the variable bounds do not bound moments above degree 2k, so a caller that
+    /// wants a safe bound must supply its own (e.g. Σ_a ∏ Bⱼ^{2αⱼ} over a box it knows).
+    ///
+    /// Errors: an empty basis, a variable index ≥ n, a repeated monomial, or a side above
+    /// [`RelaxOptions::max_moment_size`]'s default (400).
+    pub fn add_moment_block(&mut self, basis: &[Monomial]) -> Result<usize, RelaxError> {
+        self.check_basis(basis)?;
         let s = basis.len();
-        let blk = self.sdp.blocks.len();
-        self.sdp.blocks.push(s);
-        self.sdp.c_blocks.push(SymMatrix::zeros(s));
-        for con in &mut self.sdp.constraints {
-            con.a_blocks.push(SymMatrix::zeros(s));
-        }
-        self.block_kinds.push(BlockKind::PartialMoment { basis: basis.to_vec() });
-        self.trace_bounds.push(None);
+        let blk = self.new_block(s, BlockKind::PartialMoment { basis: basis.to_vec() });
         let half = |a: usize, b: usize| if a == b { 1.0 } else { 0.5 };
         for a in 0..s {
             for b in a..s {

@@ -37,7 +37,7 @@ pub use admm::AdmmProjection;
 pub use c3plus::C3PlusProjection;
 pub use lcp::LcpProjection;
 pub use miqp::{MiqpBigMProjection, MiqpProjection};
-pub use sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind};
+pub use sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind, SdpSettings};
 
 /// How a projection ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -369,18 +369,20 @@ impl ProjectionMethod {
             Self::Lcp => Box::new(LcpProjection::new(setup)),
             Self::Admm => Box::new(AdmmProjection::new(setup, &options.admm_projection)?),
             Self::C3Plus => Box::new(C3PlusProjection::new(setup)?),
-            Self::SdpLcp => Box::new(sdp_projection(setup, SdpRelaxationKind::Lcp)?),
-            Self::SdpMiqp => Box::new(sdp_projection(setup, SdpRelaxationKind::Miqp)?),
-            Self::SdpTight => Box::new(sdp_projection(setup, SdpRelaxationKind::Tight)?),
+            Self::SdpLcp => Box::new(sdp_projection(setup, SdpRelaxationKind::Lcp, options)?),
+            Self::SdpMiqp => Box::new(sdp_projection(setup, SdpRelaxationKind::Miqp, options)?),
+            Self::SdpTight => Box::new(sdp_projection(setup, SdpRelaxationKind::Tight, options)?),
         })
     }
 }
 
+/// The SDP projections take their settings from [`C3Options::sdp`].
 fn sdp_projection(
     setup: ProjectionSetup,
     kind: SdpRelaxationKind,
+    options: &C3Options,
 ) -> Result<SdpProjection, C3Error> {
-    SdpProjection::new(setup, kind, SdpProjectionSettings::default())
+    SdpProjection::new(setup, kind, options.sdp.clone())
 }
 
 impl fmt::Display for ProjectionMethod {

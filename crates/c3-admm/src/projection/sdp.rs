@@ -7,7 +7,11 @@
 //! - `sdp-miqp` is its Proposition 2 (Y over [1, s, x, λ, u]; big-M rows M s ≥ w ≥ 0,
 //!   M(1 − s) ≥ λ ≥ 0 and sᵢ² − sᵢ = 0).
 //! - `sdp-tight` is ours: per-pair λᵢwᵢ = 0, RLT products of every pair of rows of
-//!   {λ ≥ 0, w ≥ 0}, and a trust box with its bound products (see [`TightOptions`]).
+//!   {λ ≥ 0, w ≥ 0}, a trust box with its bound products, and partial order-2 moment blocks
+//!   per pair (see [`TightOptions`]).
+//!
+//! The settings ([`SdpSettings`]) are the `sdp` field of [`crate::C3Options`], so they come
+//! from the same JSON/TOML files as every other C3 setting.
 //!
 //! **Typos in the report's matrices** (the tests compare with the corrected versions):
 //! (24) prints +½eᵢ in row/column 0 of D₅,ᵢ, which encodes sᵢ² + sᵢ = 0; sᵢ(sᵢ − 1) = 0
@@ -43,7 +47,8 @@ use std::time::Instant;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use moment_relax::{
-    IpmSettings, NativeIpm, Relaxation, Residuals, SdpProblem, SdpSolver, SdpStatus, SymMatrix,
+    BlockKind, IpmSettings, NativeIpm, Relaxation, Residuals, SdpProblem, SdpSolver, SdpStatus,
+    SymMatrix,
 };
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +56,9 @@ use super::{Projection, ProjectionSetup, ProjectionStats, ProjectionStatus};
 use crate::error::C3Error;
 use relax::{Layout, TightParts};
 use round::{ModeRounder, Rounded};
+
+/// An SDP ready to solve, the box point of `sdp-tight`, and what its blocks 1.. are.
+type BuiltSdp = (SdpProblem, Option<Rounded>, Vec<BlockKind>);
 
 /// Which relaxation an [`SdpProjection`] solves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -94,11 +102,37 @@ pub struct TightOptions {
     /// the public instances it adds time and nothing measurable once RLT is on
     /// (`docs/sdp-projections.md`).
     pub bounds: bool,
+    /// Partial order-2 moment blocks: for every pair i whose clique V_i = {λᵢ} ∪ the
+    /// variables of wᵢ has at most `order2_max_clique` members, a PSD block over
+    /// [1, δ_V, λᵢδ_V] (side 1 + 2|V_i|, tied to the order-1 moments) with the multiplied
+    /// complementarity L(λᵢwᵢ·m) = 0 for m ∈ {δ_V, λᵢδ_V}. These are rows of the order-2
+    /// Lasserre relaxation restricted to V_i, so the bound can only rise; the full order 2
+    /// (side 325 on pivoting) is out of reach. The certified bound uses a trace bound for
+    /// each block from the trust box. Default false: on the public pivoting instances the
+    /// order-1 `sdp-tight` is already rank one, and the blocks multiply the time
+    /// (`docs/sdp-projections.md`, ablation).
+    pub order2: bool,
+    /// Largest clique that gets a partial order-2 block (pairs with larger cliques are left
+    /// at order 1). Default [`DEFAULT_ORDER2_MAX_CLIQUE`]; at most [`MAX_ORDER2_CLIQUE`].
+    pub order2_max_clique: usize,
 }
+
+/// Default of [`TightOptions::order2_max_clique`]: every pivoting pair (cliques of 4–12
+/// variables) gets its block.
+pub const DEFAULT_ORDER2_MAX_CLIQUE: usize = 12;
+/// Largest accepted [`TightOptions::order2_max_clique`] (a block of side 121).
+pub const MAX_ORDER2_CLIQUE: usize = 60;
 
 impl Default for TightOptions {
     fn default() -> Self {
-        Self { per_pair: true, summed: false, rlt: true, bounds: false }
+        Self {
+            per_pair: true,
+            summed: false,
+            rlt: true,
+            bounds: false,
+            order2: false,
+            order2_max_clique: DEFAULT_ORDER2_MAX_CLIQUE,
+        }
     }
 }
 
@@ -113,14 +147,20 @@ pub const DEFAULT_MAX_MODE_QPS: usize = 64;
 /// Default η below which the projection reports `Optimal`.
 pub const DEFAULT_OPTIMALITY_ETA: f64 = 1e-6;
 
-/// Settings of the SDP projections.
+/// Settings of the SDP projections `sdp-lcp`, `sdp-miqp` and `sdp-tight`: the IPM's
+/// tolerances and iteration limit, the tightening of `sdp-tight`, the rounding and the
+/// certificate. The `sdp` field of [`crate::C3Options`] (files may give any subset, e.g.
+/// `{"sdp": {"ipm": {"max_iter": 80}, "tight": {"order2": true}}}`); [`Self::validate`]
+/// names the bad field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-pub struct SdpProjectionSettings {
+pub struct SdpSettings {
     /// The native interior-point method. Default [`IpmSettings::default`] with
     /// `scale = false`: with the row scaling on, the big-M rows of `sdp-miqp` (M = 1000)
     /// make the method diverge on most public pivoting instances, and every kind is more
-    /// accurate without it (`docs/sdp-projections.md`).
+    /// accurate without it (`docs/sdp-projections.md`). A file's `ipm` section starts from
+    /// this default too: a missing `scale` reads as false.
+    #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
     /// Eigenvalues above `rank_tol · λ₁` count toward the rank. Default
     /// [`DEFAULT_RANK_TOL`].
@@ -141,7 +181,23 @@ pub struct SdpProjectionSettings {
     pub tight: TightOptions,
 }
 
-impl Default for SdpProjectionSettings {
+/// The `ipm` section of a settings file over [`SdpSettings::default`]'s IPM settings:
+/// `IpmSettings`' own serde default would turn the row scaling back on.
+fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, D::Error> {
+    #[derive(Deserialize)]
+    struct Section {
+        scale: Option<bool>,
+        #[serde(flatten)]
+        rest: IpmSettings,
+    }
+    let s = Section::deserialize(d)?;
+    Ok(IpmSettings { scale: s.scale.unwrap_or(false), ..s.rest })
+}
+
+/// The former name of [`SdpSettings`].
+pub type SdpProjectionSettings = SdpSettings;
+
+impl Default for SdpSettings {
     fn default() -> Self {
         Self {
             ipm: IpmSettings { scale: false, ..IpmSettings::default() },
@@ -156,8 +212,11 @@ impl Default for SdpProjectionSettings {
     }
 }
 
-impl SdpProjectionSettings {
-    /// Checks the tolerances (positive, finite; rank_tol < 1) and the IPM settings.
+impl SdpSettings {
+    /// Checks the tolerances (positive, finite; rank_tol < 1), the clique limit of the
+    /// partial order-2 blocks (1 ..= [`MAX_ORDER2_CLIQUE`]) and the IPM settings
+    /// ([`C3Error::ProjectionSetup`] with the IPM's message; the others are
+    /// [`C3Error::Parameter`] naming `sdp.<field>`).
     pub fn validate(&self) -> Result<(), C3Error> {
         self.ipm.validate().map_err(|e| C3Error::ProjectionSetup {
             method: "sdp",
@@ -176,6 +235,14 @@ impl SdpProjectionSettings {
         }
         pos("sdp.feas_tol", self.feas_tol)?;
         pos("sdp.optimality_eta", self.optimality_eta)?;
+        let q = self.tight.order2_max_clique;
+        if !(1..=MAX_ORDER2_CLIQUE).contains(&q) {
+            return Err(C3Error::param(
+                "sdp.tight.order2_max_clique",
+                q,
+                "must be between 1 and MAX_ORDER2_CLIQUE = 60",
+            ));
+        }
         Ok(())
     }
 }
@@ -257,7 +324,11 @@ pub struct SdpProjectionReport {
     /// model provably keeps the projection's optimum (`None` for the other kinds or without
     /// a feasible point).
     pub big_m_valid: Option<bool>,
-    /// Time of the SDP solve (relaxation set-up included), seconds.
+    /// With `sdp-tight`'s partial order-2 blocks: the certified bound of the order-2 SDP
+    /// itself (`lower_bound` is the larger of it and the order-1 bound, both certified);
+    /// `None` otherwise.
+    pub order2_lower_bound: Option<f64>,
+    /// Time of the SDP solve(s) (relaxation set-up included), seconds.
     pub sdp_time_s: f64,
     /// Time of the whole projection, seconds.
     pub time_s: f64,
@@ -268,7 +339,7 @@ pub struct SdpProjectionReport {
 pub struct SdpProjection {
     setup: ProjectionSetup,
     kind: SdpRelaxationKind,
-    settings: SdpProjectionSettings,
+    settings: SdpSettings,
     layout: Layout,
     /// For `sdp-lcp` and `sdp-miqp` the constraints do not depend on z: the relaxation is
     /// built once (with z = 0) and only C is re-lifted per target.
@@ -288,7 +359,7 @@ impl SdpProjection {
     pub fn new(
         setup: ProjectionSetup,
         kind: SdpRelaxationKind,
-        settings: SdpProjectionSettings,
+        settings: SdpSettings,
     ) -> Result<Self, C3Error> {
         settings.validate()?;
         let nz = setup.dims.n_z();
@@ -334,7 +405,7 @@ impl SdpProjection {
     }
 
     /// The settings.
-    pub fn settings(&self) -> &SdpProjectionSettings {
+    pub fn settings(&self) -> &SdpSettings {
         &self.settings
     }
 
@@ -382,6 +453,15 @@ impl SdpProjection {
 
     /// The box for `sdp-tight` (from the target's own mode, rounded) and its relaxation.
     fn tight_relaxation(&mut self, z: &[f64]) -> Result<(Relaxation, Option<Rounded>), String> {
+        self.tight_relaxation_with(z, self.settings.tight.order2)
+    }
+
+    /// As [`Self::tight_relaxation`], with the partial order-2 blocks on or off.
+    fn tight_relaxation_with(
+        &mut self,
+        z: &[f64],
+        order2: bool,
+    ) -> Result<(Relaxation, Option<Rounded>), String> {
         let t = self.settings.tight.clone();
         let nl = self.setup.dims.n_lambda;
         let n_x = self.setup.dims.n_x;
@@ -404,6 +484,7 @@ impl SdpProjection {
             summed: t.summed,
             rlt: t.rlt,
             bounds: boxed.as_ref().map(|(l, h, w)| (l.as_slice(), h.as_slice(), w.as_slice())),
+            order2: order2.then_some(t.order2_max_clique),
         };
         let relaxation =
             relax::tight_relaxation(&self.setup, z, &parts).map_err(|e| e.to_string())?;
@@ -426,8 +507,9 @@ impl SdpProjection {
             .collect()
     }
 
-    /// The SDP for `z` (lifting only C when the constraints are fixed).
-    fn sdp_for(&mut self, z: &[f64]) -> Result<(SdpProblem, Option<Rounded>), String> {
+    /// The SDP for `z` (lifting only C when the constraints are fixed), the box point of
+    /// `sdp-tight` and the bases of the partial blocks 1.. (empty without them).
+    fn sdp_for(&mut self, z: &[f64]) -> Result<BuiltSdp, String> {
         match &self.base {
             Some((relaxation, base)) => {
                 let objective = relax::objective(&self.setup, self.layout, z);
@@ -436,13 +518,28 @@ impl SdpProjection {
                 c.add_entry(0, 0, c0);
                 let mut sdp = base.clone();
                 sdp.c_blocks[0] = c;
-                Ok((sdp, None))
+                Ok((sdp, None, Vec::new()))
             }
             None => {
                 let (r, warm) = self.tight_relaxation(z)?;
-                Ok((r.sdp().clone(), warm))
+                Ok((r.sdp().clone(), warm, r.block_kinds()[1..].to_vec()))
             }
         }
+    }
+
+    /// Solves one SDP with the native IPM and, if that fails, once more with the row scaling
+    /// toggled (it helps some instances and breaks others, see [`SdpSettings::ipm`]); the
+    /// flag says whether the retry's solution is returned.
+    fn solve_sdp(&self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
+        let sol = NativeIpm::new(self.settings.ipm.clone()).solve(sdp).ok();
+        if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed) {
+            let ipm = IpmSettings { scale: !self.settings.ipm.scale, ..self.settings.ipm.clone() };
+            let retry = NativeIpm::new(ipm).solve(sdp).ok();
+            if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
+                return (retry, true);
+            }
+        }
+        (sol, false)
     }
 
     /// Projects `target` (only its (x, λ, u) part is read) and returns the full report. A
@@ -470,6 +567,7 @@ impl SdpProjection {
             svd: None,
             rounding: None,
             big_m_valid: None,
+            order2_lower_bound: None,
             sdp_time_s: 0.0,
             time_s: 0.0,
         };
@@ -479,7 +577,7 @@ impl SdpProjection {
         };
         let ts = Instant::now();
         let built = self.sdp_for(&z);
-        let (sdp, warm) = match built {
+        let (sdp, warm, bases) = match built {
             Ok(b) => b,
             Err(_) => {
                 // Only sdp-tight can fail here: no complementary point for the box, i.e.
@@ -494,16 +592,28 @@ impl SdpProjection {
             }
         };
         rep.sdp_size = (sdp.blocks[0], sdp.constraints.len());
-        let mut sol = NativeIpm::new(self.settings.ipm.clone()).solve(&sdp).ok();
-        if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed) {
-            // The IPM's row scaling helps some instances and breaks others (see
-            // `SdpProjectionSettings::ipm`): one retry with it toggled.
-            let ipm = IpmSettings { scale: !self.settings.ipm.scale, ..self.settings.ipm.clone() };
-            let retry = NativeIpm::new(ipm).solve(&sdp).ok();
-            if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
-                sol = retry;
-                rep.ipm_retried = true;
-            }
+        // With partial order-2 blocks the order-1 relaxation is solved too: both bounds are
+        // certified and the larger is reported, because the larger SDP's IPM solution is less
+        // exact and its bound can come out below order 1's by ~1e-6 (relative).
+        let order1 = if bases.is_empty() {
+            None
+        } else {
+            self.tight_relaxation_with(&z, false).ok().map(|(r, _)| {
+                let sdp1 = r.sdp().clone();
+                let (sol1, _) = self.solve_sdp(&sdp1);
+                (sdp1, sol1)
+            })
+        };
+        let (mut sol, retried) = self.solve_sdp(&sdp);
+        rep.ipm_retried = retried;
+        if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)
+            && let Some((sdp1, sol1)) = order1.as_ref()
+            && sol1.as_ref().is_some_and(|s| s.status != SdpStatus::Failed)
+        {
+            // The order-2 solve failed: fall back to the order-1 solution for the rounding
+            // and the report (its bound is computed below in any case).
+            sol = sol1.clone();
+            rep.sdp_size = (sdp1.blocks[0], sdp1.constraints.len());
         }
         rep.sdp_time_s = ts.elapsed().as_secs_f64();
 
@@ -562,6 +672,10 @@ impl SdpProjection {
                 let (lo, hi) = bound::trust_box(&z, &self.u_inv_diag, r.objective, n_x..n_x + nl);
                 let extra = if self.kind == SdpRelaxationKind::Miqp { nl as f64 } else { 0.0 };
                 let trace = 1.0 + extra + bound::box_norm_sq(&lo, &hi);
+                // One trace bound per block; a block of unknown kind leaves no safe bound.
+                let traces: Option<Vec<f64>> = std::iter::once(Some(trace))
+                    .chain(bases.iter().map(|k| bound::block_trace_bound(k, &lo, &hi)))
+                    .collect();
                 if self.kind == SdpRelaxationKind::Miqp {
                     let caps = self.row_caps(&lo, &hi);
                     let m = self.setup.big_m;
@@ -569,9 +683,21 @@ impl SdpProjection {
                 }
                 // The bound holds for any multipliers y, so even a failed solve's y is used
                 // (it is then merely weak).
-                if let Some((lb, lmin)) =
-                    sol.as_ref().and_then(|s| bound::safe_lower_bound(&sdp, &s.y, trace))
-                {
+                let mut certified = sol
+                    .as_ref()
+                    .zip(traces.as_ref())
+                    .and_then(|(s, t)| bound::safe_lower_bound(&sdp, &s.y, t));
+                if let Some((sdp1, sol1)) = &order1 {
+                    rep.order2_lower_bound = certified.map(|(lb, _)| lb.min(r.objective));
+                    let one =
+                        sol1.as_ref().and_then(|s| bound::safe_lower_bound(sdp1, &s.y, &[trace]));
+                    if let Some(o) = one
+                        && certified.is_none_or(|c| o.0 > c.0)
+                    {
+                        certified = Some(o);
+                    }
+                }
+                if let Some((lb, lmin)) = certified {
                     rep.dual_slack_min_eig = Some(lmin);
                     if rep.big_m_valid != Some(false) {
                         // ρ* ≤ ρ̂, so clipping at ρ̂ only removes roundoff.
@@ -654,9 +780,9 @@ mod tests {
             ProjectionSetup::new(dims, e, f, h, vec![-0.5, 0.25], u, false, 20.0).expect("setup");
         let z = [0.3, -1.2, 0.8, -0.4, 2.0];
         for kind in [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp] {
-            let mut p = SdpProjection::new(setup.clone(), kind, SdpProjectionSettings::default())
-                .expect("new");
-            let (fast, _) = p.sdp_for(&z).expect("sdp");
+            let mut p =
+                SdpProjection::new(setup.clone(), kind, SdpSettings::default()).expect("new");
+            let (fast, _, _) = p.sdp_for(&z).expect("sdp");
             let fresh = p.relaxation(&z).expect("relaxation").sdp().clone();
             let mut a = fast.c_blocks[0].to_dense();
             a[(0, 0)] += fast.offset;

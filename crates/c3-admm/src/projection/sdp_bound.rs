@@ -14,7 +14,7 @@
 //! S = C − Σᵢ yᵢAᵢ. The bound is on the problem's optimum ρ*, which is what C3 needs.
 
 use faer::{Mat, Side};
-use moment_relax::SdpProblem;
+use moment_relax::{BlockKind, SdpProblem};
 
 /// Eigen-data of the order-1 moment block.
 #[derive(Debug, Clone)]
@@ -79,19 +79,63 @@ pub(crate) fn box_norm_sq(lo: &[f64], hi: &[f64]) -> f64 {
     lo.iter().zip(hi).map(|(l, h)| l.abs().max(h.abs()).powi(2)).sum()
 }
 
-/// The safe bound of the module doc for a one-block SDP without linear variables:
-/// `(bound, λ_min(S))`, or `None` when the SDP has other blocks or linear variables (no
-/// trace bound is known for them) or the eigen-solver fails.
+/// A bound on tr(X_b) at the lifted optimum for a partial moment block over `basis`:
+/// Σ_a ∏ⱼ Bⱼ^{2αⱼ} with Bⱼ = max(|loⱼ|, |hiⱼ|) over the box (the entries of X_b* are
+/// m_a(δ*)m_b(δ*), so its diagonal is m_a(δ*)²).
+pub(crate) fn monomial_trace_bound(
+    basis: &[moment_relax::Monomial],
+    lo: &[f64],
+    hi: &[f64],
+) -> f64 {
+    basis
+        .iter()
+        .map(|m| {
+            m.vars()
+                .iter()
+                .map(|&v| {
+                    let v = v as usize;
+                    lo[v].abs().max(hi[v].abs()).powi(2)
+                })
+                .product::<f64>()
+        })
+        .sum()
+}
+
+/// A trace bound at the lifted optimum for a partial block of `sdp-tight`: the moment
+/// block's [`monomial_trace_bound`], times sup_box |g| ≤ Σ_t |g_t| ∏ⱼ Bⱼ^{αⱼ} for a localizing
+/// block of g (its entries are g(δ*)m_a(δ*)m_b(δ*)); `None` for any other kind of block.
+pub(crate) fn block_trace_bound(kind: &BlockKind, lo: &[f64], hi: &[f64]) -> Option<f64> {
+    match kind {
+        BlockKind::PartialMoment { basis } => Some(monomial_trace_bound(basis, lo, hi)),
+        BlockKind::PartialLocalizing { g, basis } => {
+            let b = |v: u16| lo[v as usize].abs().max(hi[v as usize].abs());
+            let sup: f64 = g
+                .terms()
+                .iter()
+                .map(|(m, c)| c.abs() * m.vars().iter().map(|&v| b(v)).product::<f64>())
+                .sum();
+            Some(sup * monomial_trace_bound(basis, lo, hi))
+        }
+        _ => None,
+    }
+}
+
+/// The safe bound of the module doc for an SDP without linear variables, one trace bound
+/// T_b per PSD block: `(bᵀy + Σ_b T_b·min(λ_min(S_b), 0), min_b λ_min(S_b))`, or `None` when
+/// the SDP has linear variables (no trace bound is known for them), the trace bounds do not
+/// match the blocks, or the eigen-solver fails.
 pub(crate) fn safe_lower_bound(
     sdp: &SdpProblem,
     y: &[f64],
-    trace_bound: f64,
+    trace_bounds: &[f64],
 ) -> Option<(f64, f64)> {
-    if sdp.blocks.len() != 1 || sdp.n_lin() != 0 || y.len() != sdp.constraints.len() {
+    if sdp.n_lin() != 0
+        || y.len() != sdp.constraints.len()
+        || trace_bounds.len() != sdp.blocks.len()
+    {
         return None;
     }
-    let n = sdp.blocks[0];
-    let mut s = sdp.c_blocks[0].to_dense();
+    let mut slacks: Vec<Mat<f64>> = sdp.c_blocks.iter().map(|c| c.to_dense()).collect();
     let mut d = sdp.offset;
     for (con, &yi) in sdp.constraints.iter().zip(y) {
         // A multiplier on a side that does not exist would make the bound −∞: drop it (the
@@ -105,31 +149,51 @@ pub(crate) fn safe_lower_bound(
         } else {
             continue;
         };
-        let a = &con.a_blocks[0];
-        for &(i, j, v) in &a.entries {
-            s[(i, j)] -= yc * v;
-            if i != j {
-                s[(j, i)] -= yc * v;
-            }
-        }
-        for t in &a.low_rank {
-            let w = 0.5 * yc * t.weight;
-            for j in 0..n {
-                let (aj, bj) = (t.a[j], t.b[j]);
-                if aj == 0.0 && bj == 0.0 {
-                    continue;
-                }
-                for i in 0..n {
-                    s[(i, j)] -= w * (t.a[i] * bj + t.b[i] * aj);
-                }
-            }
+        for (a, s) in con.a_blocks.iter().zip(&mut slacks) {
+            subtract(s, a, yc);
         }
     }
-    let sym = Mat::from_fn(n, n, |i, j| 0.5 * (s[(i, j)] + s[(j, i)]));
-    let eig = sym.self_adjoint_eigenvalues(Side::Lower).ok()?;
-    let lmin = *eig.first()?;
-    if !(lmin.is_finite() && d.is_finite()) {
+    let mut bound = d;
+    let mut lmin_all = f64::INFINITY;
+    for (s, &t) in slacks.iter().zip(trace_bounds) {
+        let n = s.nrows();
+        if n == 0 {
+            continue;
+        }
+        let sym = Mat::from_fn(n, n, |i, j| 0.5 * (s[(i, j)] + s[(j, i)]));
+        let eig = sym.self_adjoint_eigenvalues(Side::Lower).ok()?;
+        let lmin = *eig.first()?;
+        if !lmin.is_finite() {
+            return None;
+        }
+        bound += t * lmin.min(0.0);
+        lmin_all = lmin_all.min(lmin);
+    }
+    if !(bound.is_finite() && lmin_all.is_finite()) {
         return None;
     }
-    Some((d + trace_bound * lmin.min(0.0), lmin))
+    Some((bound, lmin_all))
+}
+
+/// s −= y·A for one block.
+fn subtract(s: &mut Mat<f64>, a: &moment_relax::SymMatrix, y: f64) {
+    let n = s.nrows();
+    for &(i, j, v) in &a.entries {
+        s[(i, j)] -= y * v;
+        if i != j {
+            s[(j, i)] -= y * v;
+        }
+    }
+    for t in &a.low_rank {
+        let w = 0.5 * y * t.weight;
+        for j in 0..n {
+            let (aj, bj) = (t.a[j], t.b[j]);
+            if aj == 0.0 && bj == 0.0 {
+                continue;
+            }
+            for i in 0..n {
+                s[(i, j)] -= w * (t.a[i] * bj + t.b[i] * aj);
+            }
+        }
+    }
 }

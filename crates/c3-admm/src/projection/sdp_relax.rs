@@ -143,6 +143,68 @@ pub(crate) struct TightParts<'a> {
     /// `Some((lo, hi, w_hi))` adds the box lo ≤ δ ≤ hi with its bound products
     /// (hiⱼ − δⱼ)(δⱼ − loⱼ) ≥ 0 and the row-cap products wᵢ(w_hiᵢ − wᵢ) ≥ 0.
     pub(crate) bounds: Option<(&'a [f64], &'a [f64], &'a [f64])>,
+    /// `Some(max_clique)` adds the partial order-2 block of every pair whose clique
+    /// (see [`order2_clique`]) has at most `max_clique` variables.
+    pub(crate) order2: Option<usize>,
+}
+
+/// The clique V_i of pair i: λᵢ and every δⱼ with a nonzero coefficient in wᵢ, as sorted
+/// indices over δ = (x, λ, u).
+pub(crate) fn order2_clique(setup: &ProjectionSetup, i: usize) -> Vec<usize> {
+    let layout = Layout { dims: setup.dims, offset: 0 };
+    let w = slack_form(setup, layout, i);
+    let li = layout.lambda(i);
+    (0..layout.n()).filter(|&j| j == li || w.coeffs[j] != 0.0).collect()
+}
+
+/// The partial order-2 block of pair i: the moment matrix over [1, δ_V, λᵢδ_V] (V the
+/// clique of [`order2_clique`]) with the multiplied complementarity L(λᵢwᵢ·m) = 0, i.e. the
+/// rows of the order-2 Lasserre relaxation restricted to V (wᵢ only involves V and λᵢ ∈ V).
+///
+/// That block is singular at every feasible point: λᵢwᵢ = cᵢλᵢ + Σ_k a_k λᵢδ_k lies in the
+/// span of its basis and vanishes on the complementarity set, so no interior point exists
+/// and the interior-point method stalls (measured: `Failed`/`Inaccurate` on the pivoting
+/// instances). The change of basis that swaps λᵢδ_{k*} (k* the largest |a_k|) for λᵢwᵢ makes
+/// the λᵢwᵢ row zero, so the block is PSD exactly when the block over the reduced basis
+/// [1, δ_V, λᵢδ_{V∖k*}] is, with the equalities L(λᵢwᵢ·m) = 0 kept where every moment they
+/// use is held by a block (the others contain a moment found nowhere else, so they constrain
+/// nothing). The relaxation is the same; the reduced block has interior points.
+fn add_order2_block(
+    relax: &mut Relaxation,
+    lam: &AffineForm,
+    w: &AffineForm,
+    li: usize,
+    clique: &[usize],
+    with_unit: bool,
+) -> Result<(), RelaxError> {
+    let Some(k_star) = clique
+        .iter()
+        .copied()
+        .filter(|&j| w.coeffs[j] != 0.0)
+        .max_by(|&a, &b| w.coeffs[a].abs().total_cmp(&w.coeffs[b].abs()))
+    else {
+        // wᵢ is a constant: λᵢwᵢ = cᵢλᵢ is already linear, nothing to lift.
+        return Ok(());
+    };
+    let lv = var(li);
+    let mut basis = vec![Monomial::one()];
+    basis.extend(clique.iter().map(|&j| var(j)));
+    basis.extend(clique.iter().filter(|&&j| j != k_star).map(|&j| lv.mul(&var(j))));
+    relax.add_moment_block(&basis)?;
+    let comp = lam.to_polynomial() * w.to_polynomial();
+    for m in &basis[usize::from(!with_unit)..] {
+        let p = comp.mul_monomial(m);
+        if p.terms().iter().all(|(t, _)| t.is_one() || relax.moment_location(t).is_some()) {
+            relax.add_polynomial_constraint(&p, 0.0, 0.0)?;
+        }
+    }
+    // The localizing matrix of λᵢ ≥ 0 over [1, δ_V] has wᵢ in its kernel at every feasible
+    // point (λᵢwᵢ² = 0), so by the same change of basis it is taken over [1, δ_{V∖k*}]; its
+    // entries L(λᵢδ_aδ_b) are moments of the block above.
+    let mut loc = vec![Monomial::one()];
+    loc.extend(clique.iter().filter(|&&j| j != k_star).map(|&j| var(j)));
+    relax.add_localizing_block(&lam.to_polynomial(), &loc)?;
+    Ok(())
 }
 
 /// `sdp-tight`: the rows of Proposition 1 with per-pair equalities λᵢwᵢ = 0 instead of (or
@@ -202,6 +264,15 @@ pub(crate) fn tight_relaxation(
             let w = &rows[i];
             let cap = AffineForm::new(w_hi[i] - w.constant, neg(&w.coeffs));
             relax.add_affine_product(w, &cap, 0.0, f64::INFINITY)?;
+        }
+    }
+    if let Some(max_clique) = parts.order2 {
+        for i in 0..nl {
+            let clique = order2_clique(setup, i);
+            if clique.len() <= max_clique {
+                let (lam, w) = (&rows[nl + i], &rows[i]);
+                add_order2_block(&mut relax, lam, w, layout.lambda(i), &clique, !parts.per_pair)?;
+            }
         }
     }
     Ok(relax)
