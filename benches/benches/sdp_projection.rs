@@ -3,13 +3,19 @@
 //! same run as the baseline.
 //!
 //! `cargo bench -p c3-benches --bench sdp_projection`
+//!
+//! The `sdp_projection/pivoting-order2` group times `sdp-tight` with its partial order-2
+//! blocks (cliques ≤ 6, `TightOptions::order2`) against the default `sdp-tight` in the same
+//! group; it takes seconds per iteration, so it has the smallest sample criterion allows.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use bnb_miqp::{BnbSettings, CcProblem, CcSolver};
 use c3_admm::ProjectionProblem;
-use c3_admm::projection::sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind};
+use c3_admm::projection::sdp::{
+    SdpProjection, SdpProjectionSettings, SdpRelaxationKind, SdpSettings, TightOptions,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use faer::Mat;
 
@@ -68,5 +74,35 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn bench_order2(c: &mut Criterion) {
+    let problems = problems();
+    let mut group = c.benchmark_group("sdp_projection/pivoting-order2");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    let order2 = SdpSettings {
+        tight: TightOptions { order2: true, order2_max_clique: 6, ..TightOptions::default() },
+        ..SdpSettings::default()
+    };
+    for (name, settings) in [("sdp-tight", SdpSettings::default()), ("sdp-tight+order2", order2)] {
+        let mut projs: Vec<SdpProjection> = problems
+            .iter()
+            .map(|p| {
+                SdpProjection::new(p.setup().clone(), SdpRelaxationKind::Tight, settings.clone())
+                    .expect("setup")
+            })
+            .collect();
+        group.bench_function(format!("{name}/x{}", INSTANCES.len()), |b| {
+            b.iter(|| {
+                for (proj, p) in projs.iter_mut().zip(&problems) {
+                    black_box(proj.solve(black_box(p.z())).objective);
+                }
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_order2);
 criterion_main!(benches);
