@@ -102,14 +102,17 @@ pub struct TightOptions {
     /// the public instances it adds time and nothing measurable once RLT is on
     /// (`docs/sdp-projections.md`).
     pub bounds: bool,
-    /// Partial order-2 moment blocks: for every pair i whose clique V_i = {λᵢ} ∪ the
-    /// variables of wᵢ has at most `order2_max_clique` members, a PSD block over
-    /// [1, δ_V, λᵢδ_V] (side 1 + 2|V_i|, tied to the order-1 moments) with the multiplied
-    /// complementarity L(λᵢwᵢ·m) = 0 for m ∈ {δ_V, λᵢδ_V}. These are rows of the order-2
-    /// Lasserre relaxation restricted to V_i, so the bound can only rise; the full order 2
-    /// (side 325 on pivoting) is out of reach. The certified bound uses a trace bound for
-    /// each block from the trust box. Default false: on the public pivoting instances the
-    /// order-1 `sdp-tight` is already rank one, and the blocks multiply the time
+    /// Partial order-2 blocks: for every pair i whose clique V_i = {λᵢ} ∪ the variables of
+    /// wᵢ has at most `order2_max_clique` members, the moment block over [1, δ_V, λᵢδ_V] with
+    /// the multiplied complementarity L(λᵢwᵢ·m) = 0, and the localizing matrix of λᵢ ≥ 0 over
+    /// [1, δ_V] — the rows of the order-2 Lasserre relaxation restricted to V_i (the full
+    /// order 2 has side 325 on pivoting). Both are built over facially reduced bases (one
+    /// λᵢδ_{k*} resp. δ_{k*} left out, since λᵢwᵢ vanishes on the feasible set; see the
+    /// `sdp_relax` module), so the SDP keeps interior points. The certified bound uses a trace
+    /// bound per block from the trust box, and the order-1 SDP is solved too: the larger of
+    /// the two certified bounds is reported ([`SdpProjectionReport::order2_lower_bound`] is
+    /// the order-2 one). Default false: on the public instances it tightens the bound by
+    /// less than 1 % of the per-pair gap, nothing once RLT is on, at 9–114× the time
     /// (`docs/sdp-projections.md`, ablation).
     pub order2: bool,
     /// Largest clique that gets a partial order-2 block (pairs with larger cliques are left
