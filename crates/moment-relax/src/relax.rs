@@ -1027,6 +1027,49 @@ mod tests {
         assert!(matches!(r.moment_location(&m), Some((1, _, _))));
     }
 
+    /// A moment block over the degree-2 basis plus one localizing block per inequality over
+    /// the degree-1 basis is the order-2 relaxation, built by hand.
+    #[test]
+    fn partial_localizing_blocks_reproduce_order_two() {
+        let x = |i: u16| Polynomial::var(i);
+        let f = &x(0) * &x(1) + x(0) - &x(1) * &x(1);
+        let pop = Pop::new(2, f)
+            .inequality(x(0) - &x(1) * &x(1))
+            .inequality(1.0 - x(0))
+            .inequality(x(1) + 0.5);
+        let full = value(&Relaxation::new(&pop, 2).expect("order 2"));
+        let mut r = Relaxation::new(&pop, 1).expect("order 1");
+        r.add_moment_block(&Monomial::basis(2, 2)).expect("moment block");
+        for g in &pop.inequalities {
+            let blk = r.add_localizing_block(g, &Monomial::basis(2, 1)).expect("localizing");
+            assert!(matches!(r.block_kinds()[blk], BlockKind::PartialLocalizing { .. }));
+        }
+        let sol = NativeIpm::default().solve(r.sdp()).expect("solve");
+        assert_eq!(sol.status, SdpStatus::Optimal);
+        assert!((sol.primal_objective - full).abs() < 1e-6, "{} vs {full}", sol.primal_objective);
+        // Entry (a, b) of the first localizing block is L(g·m_a·m_b) read off the moments.
+        let g = &pop.inequalities[0];
+        let lb = Monomial::basis(2, 1);
+        let moment = |m: &Monomial| {
+            let (blk, i, j) = r.moment_location(m).expect("held");
+            sol.x_blocks[blk][(i, j)]
+        };
+        for a in 0..lb.len() {
+            for b in 0..lb.len() {
+                let gm = g.mul_monomial(&lb[a].mul(&lb[b]));
+                let l: f64 = gm
+                    .terms()
+                    .iter()
+                    .map(|(m, c)| if m.is_one() { *c } else { c * moment(m) })
+                    .sum();
+                assert!((sol.x_blocks[2][(a, b)] - l).abs() < 1e-6, "entry ({a}, {b})");
+            }
+        }
+        // A product with a moment nobody holds is refused.
+        let e = r.add_localizing_block(&x(0), &Monomial::basis(2, 2)).unwrap_err();
+        assert!(matches!(e, RelaxError::DegreeTooHigh { degree: 5, .. }), "{e}");
+    }
+
     #[test]
     fn partial_blocks_share_moments_and_reject_bad_bases() {
         let pop = triangle();
