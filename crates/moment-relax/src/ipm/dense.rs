@@ -129,12 +129,6 @@ pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> boo
     ok && (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
 }
 
-/// In-place lower Cholesky of the column-major m×m matrix `a` (lower triangle read and
-/// written). A pivot below `1e-14·a_jj` marks row j as numerically dependent on the earlier
-/// rows: it is replaced by a huge value, which freezes that direction (the solve returns ≈0
-/// there) instead of failing. Per-row relative thresholds matter because Schur diagonals of
-/// interior-point methods spread over many orders of magnitude. Returns the number of such
-/// pivots, or None when the matrix holds a non-finite value.
 pub(crate) fn cholesky_flat(a: &mut [f64], m: usize) -> Option<usize> {
     let mut skipped = 0;
     for j in 0..m {
@@ -144,7 +138,27 @@ pub(crate) fn cholesky_flat(a: &mut [f64], m: usize) -> Option<usize> {
         if !orig.is_finite() {
             return None;
         }
-        for k in 0..j {
+        // Four earlier columns per pass: column j is loaded and stored once per four
+        // updates, which matters once the Schur complement has a few hundred rows
+        // (RLT-tightened relaxations) and the factorization dominates the solve.
+        let mut k = 0;
+        while k + 4 <= j {
+            let (c0, c1, c2, c3) = (
+                &left[k * m + j..(k + 1) * m],
+                &left[(k + 1) * m + j..(k + 2) * m],
+                &left[(k + 2) * m + j..(k + 3) * m],
+                &left[(k + 3) * m + j..(k + 4) * m],
+            );
+            let (l0, l1, l2, l3) = (c0[0], c1[0], c2[0], c3[0]);
+            let cj = &mut colj[j..m];
+            let len = cj.len();
+            let (c0, c1, c2, c3) = (&c0[..len], &c1[..len], &c2[..len], &c3[..len]);
+            for i in 0..len {
+                cj[i] -= l0 * c0[i] + l1 * c1[i] + l2 * c2[i] + l3 * c3[i];
+            }
+            k += 4;
+        }
+        for k in k..j {
             let colk = &left[k * m..(k + 1) * m];
             let ljk = colk[j];
             if ljk != 0.0 {
@@ -520,6 +534,61 @@ mod tests {
             });
             let lb = lower_bound_of(&a);
             assert!((-1.0 - 1e-6..=-1.0 + 1e-10).contains(&lb), "n {n} mult {mult}: {lb}");
+        }
+    }
+
+    /// The four-column update must give the factor of a full-rank matrix (L Lᵀ = A) and
+    /// freeze exactly the dependent rows of a rank-deficient one.
+    #[test]
+    fn schur_cholesky_factors_and_freezes_dependent_rows() {
+        let mut seed = 3u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for m in [3usize, 7, 30, 211] {
+            for rank in [m, m / 2 + 1] {
+                let g: Vec<f64> = (0..m * rank).map(|_| rnd()).collect();
+                let w: Vec<f64> = (0..m).map(|i| 1.0 + i as f64).collect();
+                let mut a = vec![0.0; m * m];
+                for j in 0..m {
+                    for i in 0..m {
+                        let v: f64 = (0..rank).map(|k| g[k * m + i] * g[k * m + j]).sum();
+                        a[j * m + i] = v * (w[i] * w[j]).sqrt();
+                    }
+                }
+                let orig = a.clone();
+                let frozen = cholesky_flat(&mut a, m).expect("finite");
+                if rank == m {
+                    assert_eq!(frozen, 0, "m {m}");
+                    let mut err: f64 = 0.0;
+                    for j in 0..m {
+                        for i in j..m {
+                            let v: f64 = (0..=j).map(|k| a[k * m + i] * a[k * m + j]).sum();
+                            err = err.max((v - orig[j * m + i]).abs());
+                        }
+                    }
+                    assert!(err <= 1e-10 * m as f64 * m as f64, "m {m}: {err:e}");
+                } else {
+                    // Dependent rows are frozen, and a right-hand side in the range of A is
+                    // still solved: A x = b to working accuracy.
+                    assert!(frozen + 1 >= m - rank && frozen <= m - rank, "m {m}: {frozen}");
+                    let c: Vec<f64> = (0..m).map(|_| rnd()).collect();
+                    let b: Vec<f64> =
+                        (0..m).map(|i| (0..m).map(|j| orig[j * m + i] * c[j]).sum()).collect();
+                    let mut x = b.clone();
+                    chol_solve_flat(&a, m, &mut x);
+                    let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    let rn = (0..m)
+                        .map(|i| {
+                            let ax: f64 = (0..m).map(|j| orig[j * m + i] * x[j]).sum();
+                            (ax - b[i]).powi(2)
+                        })
+                        .sum::<f64>()
+                        .sqrt();
+                    assert!(rn <= 1e-6 * bn, "m {m}: residual {rn:e} of {bn:e}");
+                }
+            }
         }
     }
 }
