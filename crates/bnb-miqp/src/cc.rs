@@ -32,12 +32,22 @@ pub struct CcProblem {
 }
 
 pub(crate) fn validate_problem(problem: &CcProblem) -> Result<(usize, usize), BnbError> {
+    validate_problem_with(problem, &mut Vec::new())
+}
+
+/// [`validate_problem`] with a caller-owned scratch for the row marks (no allocation once
+/// it has held m entries).
+fn validate_problem_with(
+    problem: &CcProblem,
+    used: &mut Vec<bool>,
+) -> Result<(usize, usize), BnbError> {
     let n = problem.u.nrows();
     check_shape("u", &problem.u, n, n)?;
     let m = problem.a.nrows();
     check_shape("a", &problem.a, m, n)?;
     check_len("b", &problem.b, m)?;
-    let mut used = vec![false; m];
+    used.clear();
+    used.resize(m, false);
     for (index, &(i, j)) in problem.pairs.iter().enumerate() {
         let bad = |why| BnbError::InvalidPair { index, first: i, second: j, why };
         if i >= m || j >= m {
@@ -70,6 +80,20 @@ struct LcpHeuristic {
 
 impl LcpHeuristic {
     fn detect(a: &[f64], b: &[f64], n: usize, pairs: &[(usize, usize)]) -> Option<Self> {
+        let p = pairs.len();
+        let mut h = Self {
+            var: Vec::with_capacity(p),
+            rows: Vec::with_capacity(p),
+            f: vec![0.0; p * p],
+            q: vec![0.0; p],
+            lemke: Lemke::new(p),
+        };
+        h.refill(a, b, n, pairs).then_some(h)
+    }
+
+    /// Re-detects the structure for new data with the same number of pairs, reusing the
+    /// buffers. Returns false when the pairs no longer have a unit row each.
+    fn refill(&mut self, a: &[f64], b: &[f64], n: usize, pairs: &[(usize, usize)]) -> bool {
         let unit = |r: usize| -> Option<usize> {
             let row = &a[r * n..(r + 1) * n];
             let mut k = None;
@@ -83,28 +107,27 @@ impl LcpHeuristic {
             }
             if b[r] == 0.0 { k } else { None }
         };
-        let mut var = Vec::with_capacity(pairs.len());
-        let mut rows = Vec::with_capacity(pairs.len());
+        self.var.clear();
+        self.rows.clear();
         for &(i, j) in pairs {
             let (k, unit_row, other) = match (unit(i), unit(j)) {
                 (Some(k), _) => (k, i, j),
                 (None, Some(k)) => (k, j, i),
-                _ => return None,
+                _ => return false,
             };
-            if var.contains(&k) {
-                return None;
+            if self.var.contains(&k) {
+                return false;
             }
-            var.push(k);
-            rows.push((unit_row, other));
+            self.var.push(k);
+            self.rows.push((unit_row, other));
         }
         let p = pairs.len();
-        let mut f = vec![0.0; p * p];
-        for (pi, &(_, other)) in rows.iter().enumerate() {
-            for (qi, &k) in var.iter().enumerate() {
-                f[pi * p + qi] = a[other * n + k];
+        for (pi, &(_, other)) in self.rows.iter().enumerate() {
+            for (qi, &k) in self.var.iter().enumerate() {
+                self.f[pi * p + qi] = a[other * n + k];
             }
         }
-        Some(Self { var, rows, f, q: vec![0.0; p], lemke: Lemke::new(p) })
+        true
     }
 
     /// Mode rows (the row held at zero per pair) from the LCP at `z`, or None.
@@ -157,6 +180,10 @@ pub struct CcSolver {
     prev_mode: Vec<usize>,
     has_prev: bool,
     solution: CcSolution,
+    /// Scratch of [`CcSolver::update`]: row marks, row norms, a second factor of `U`.
+    row_used: Vec<bool>,
+    norms: Vec<f64>,
+    spare: Option<Factor>,
 }
 
 impl CcSolver {
@@ -202,8 +229,141 @@ impl CcSolver {
             prev_mode: vec![0; np],
             has_prev: false,
             solution: CcSolution::empty(n, np),
+            row_used: Vec::with_capacity(m),
+            norms: vec![0.0; m],
+            spare: None,
             settings,
         })
+    }
+
+    /// Replaces the problem data by `problem`, which must have the same dimensions (n
+    /// variables, m rows, the same number of pairs), reusing every buffer: the `z`-independent
+    /// work of [`CcSolver::new`] is redone in place (the factor of `U` only when `U`
+    /// changed), and nothing is allocated once a solver has seen a `U` of the same kind
+    /// (diagonal or not). Use it when the data change between calls, as C3's projections do
+    /// when the LCS is re-linearized; the result of every later solve equals that of a new
+    /// solver on `problem`.
+    ///
+    /// The warm start is kept: the previous mode (or one given by
+    /// [`set_warm_mode`](Self::set_warm_mode)) and the root working set are guesses that
+    /// stay meaningful for the same rows, and they change only how fast the search closes.
+    /// Call [`reset_warm_start`](Self::reset_warm_start) for a cold start.
+    ///
+    /// Errors: [`BnbError::Dimension`] (field `"u"`, `"a"` or `"pairs"`) when a dimension
+    /// differs from the solver's; otherwise the errors of [`CcSolver::new`] for bad data
+    /// (non-finite entries, malformed pairs, `U` not symmetric positive definite). Everything
+    /// is checked before anything is replaced, so on an error the solver is unchanged.
+    pub fn update(&mut self, problem: &CcProblem) -> Result<(), BnbError> {
+        self.check_same_dims(problem)?;
+        validate_problem_with(problem, &mut self.row_used)?;
+        let (n, m) = (self.n, self.m);
+        let u_same = (0..n).all(|r| (0..n).all(|c| self.u[r * n + c] == problem.u[(r, c)]));
+        if !u_same {
+            let mut f = self.spare.take().unwrap_or_else(|| self.factor.clone());
+            f.refactor("u", &problem.u)?;
+            std::mem::swap(&mut self.factor, &mut f);
+            self.spare = Some(f);
+            for r in 0..n {
+                for c in 0..n {
+                    self.u[r * n + c] = problem.u[(r, c)];
+                }
+            }
+        }
+        for r in 0..m {
+            for c in 0..n {
+                self.a[r * n + c] = problem.a[(r, c)];
+            }
+        }
+        self.b.copy_from_slice(&problem.b);
+        let a = &self.a;
+        self.rows.refill(
+            &self.factor,
+            |j, r| r.copy_from_slice(&a[j * n..(j + 1) * n]),
+            &mut self.norms,
+        );
+        self.tree.core.set_k(&self.rows.k);
+        self.tree.set_pairs(&problem.pairs);
+        self.refresh_lcp(&problem.pairs);
+        Ok(())
+    }
+
+    /// Takes the problem data of `other` (same dimensions), already factored there, instead
+    /// of recomputing it: for several solvers on one problem, e.g. C3's knots sharing one
+    /// LCS, update one with [`update`](Self::update) and copy it into the others. Settings
+    /// and warm starts of `self` are kept. Does not allocate once the buffers have held data
+    /// of the same kind.
+    ///
+    /// Errors with [`BnbError::Dimension`] when the dimensions (variables, rows, pairs)
+    /// differ.
+    pub fn copy_problem_from(&mut self, other: &CcSolver) -> Result<(), BnbError> {
+        let dims = (self.n, self.m, self.tree.pairs().len());
+        let theirs = (other.n, other.m, other.tree.pairs().len());
+        if dims != theirs {
+            return Err(BnbError::Dimension {
+                field: "other",
+                expected: format!("(variables, rows, pairs) = {dims:?}"),
+                found: format!("{theirs:?}"),
+            });
+        }
+        self.factor.copy_from(&other.factor);
+        self.rows.copy_from(&other.rows);
+        self.a.copy_from_slice(&other.a);
+        self.u.copy_from_slice(&other.u);
+        self.b.copy_from_slice(&other.b);
+        self.tree.core.set_k(&self.rows.k);
+        self.tree.set_pairs(other.tree.pairs());
+        if self.settings.lcp_heuristic {
+            match (&mut self.lcp, &other.lcp) {
+                (Some(mine), Some(theirs)) => {
+                    mine.var.clone_from(&theirs.var);
+                    mine.rows.clone_from(&theirs.rows);
+                    mine.f.copy_from_slice(&theirs.f);
+                }
+                (mine, theirs) => mine.clone_from(theirs),
+            }
+        }
+        Ok(())
+    }
+
+    fn check_same_dims(&self, problem: &CcProblem) -> Result<(), BnbError> {
+        let (u, a) = (&problem.u, &problem.a);
+        let np = self.tree.pairs().len();
+        if u.nrows() != self.n || u.ncols() != self.n {
+            return Err(BnbError::Dimension {
+                field: "u",
+                expected: format!("{0}×{0} (the solver's dimension)", self.n),
+                found: format!("{}×{}", u.nrows(), u.ncols()),
+            });
+        }
+        if a.nrows() != self.m || a.ncols() != self.n {
+            return Err(BnbError::Dimension {
+                field: "a",
+                expected: format!("{}×{} (the solver's dimensions)", self.m, self.n),
+                found: format!("{}×{}", a.nrows(), a.ncols()),
+            });
+        }
+        if problem.pairs.len() != np {
+            return Err(BnbError::Dimension {
+                field: "pairs",
+                expected: format!("length {np} (the solver's number of pairs)"),
+                found: format!("length {}", problem.pairs.len()),
+            });
+        }
+        Ok(())
+    }
+
+    fn refresh_lcp(&mut self, pairs: &[(usize, usize)]) {
+        if !self.settings.lcp_heuristic {
+            return;
+        }
+        let n = self.n;
+        let keep = match &mut self.lcp {
+            Some(h) => h.refill(&self.a, &self.b, n, pairs),
+            None => false,
+        };
+        if !keep {
+            self.lcp = LcpHeuristic::detect(&self.a, &self.b, n, pairs);
+        }
     }
 
     /// `(n, m)`: number of variables and of rows.

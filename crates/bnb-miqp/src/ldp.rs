@@ -127,6 +127,12 @@ impl LdpCore {
         self.m
     }
 
+    /// Replaces `K` (same m, rows normalized) without allocating. The working set is left
+    /// as is; every solve starts from [`LdpCore::start_with_fixed`], which refactors it.
+    pub(crate) fn set_k(&mut self, k: &[f64]) {
+        self.k.copy_from_slice(k);
+    }
+
     pub(crate) fn capacity(&self) -> usize {
         self.ldl.capacity()
     }

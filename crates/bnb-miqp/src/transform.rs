@@ -12,15 +12,25 @@ use faer::Mat;
 #[derive(Debug, Clone)]
 pub(crate) struct Factor {
     n: usize,
-    /// `L` row-major (only used when not diagonal).
+    /// `L` row-major (only meaningful when not diagonal).
     l: Vec<f64>,
-    /// `√P_ii` when diagonal.
-    diag: Option<Vec<f64>>,
+    /// `√P_ii` (only meaningful when diagonal).
+    dg: Vec<f64>,
+    diagonal: bool,
 }
 
 impl Factor {
     /// Checks symmetry and positive definiteness of `p` and factors it.
     pub(crate) fn new(field: &'static str, p: &Mat<f64>) -> Result<Self, BnbError> {
+        let mut f = Self { n: 0, l: Vec::new(), dg: Vec::new(), diagonal: true };
+        f.refactor(field, p)?;
+        Ok(f)
+    }
+
+    /// [`Factor::new`] into the buffers of `self` (they only grow: no allocation once they
+    /// have held a factor of this size and kind). On an error `self` is unusable until the
+    /// next successful call.
+    pub(crate) fn refactor(&mut self, field: &'static str, p: &Mat<f64>) -> Result<(), BnbError> {
         let n = p.nrows();
         let scale = (0..n).fold(0.0f64, |a, i| a.max(p[(i, i)].abs())).max(f64::MIN_POSITIVE);
         let mut worst = (0, 0, 0.0f64);
@@ -45,18 +55,22 @@ impl Factor {
             });
         }
         let tiny = 1e-14 * scale;
+        self.n = n;
+        self.diagonal = diagonal;
         if diagonal {
-            let mut dg = Vec::with_capacity(n);
+            self.dg.clear();
             for i in 0..n {
                 let v = p[(i, i)];
                 if v.is_nan() || v <= tiny {
                     return Err(BnbError::NotPositiveDefinite { field, pivot: i, value: v });
                 }
-                dg.push(v.sqrt());
+                self.dg.push(v.sqrt());
             }
-            return Ok(Self { n, l: Vec::new(), diag: Some(dg) });
+            return Ok(());
         }
-        let mut l = vec![0.0; n * n];
+        self.l.clear();
+        self.l.resize(n * n, 0.0);
+        let l = &mut self.l;
         for j in 0..n {
             let mut dj = 0.5 * (p[(j, j)] + p[(j, j)]);
             for k in 0..j {
@@ -75,17 +89,25 @@ impl Factor {
                 l[i * n + j] = v / ljj;
             }
         }
-        Ok(Self { n, l, diag: None })
+        Ok(())
     }
 
     pub(crate) fn dim(&self) -> usize {
         self.n
     }
 
+    /// `self ← other`, reusing the buffers of `self`.
+    pub(crate) fn copy_from(&mut self, other: &Factor) {
+        self.n = other.n;
+        self.diagonal = other.diagonal;
+        self.l.clone_from(&other.l);
+        self.dg.clone_from(&other.dg);
+    }
+
     /// `x ← L⁻¹ x`.
     pub(crate) fn solve_l(&self, x: &mut [f64]) {
-        if let Some(dg) = &self.diag {
-            x.iter_mut().zip(dg).for_each(|(v, d)| *v /= d);
+        if self.diagonal {
+            x.iter_mut().zip(&self.dg).for_each(|(v, d)| *v /= d);
             return;
         }
         let n = self.n;
@@ -100,8 +122,8 @@ impl Factor {
 
     /// `x ← L⁻ᵀ x`.
     pub(crate) fn solve_lt(&self, x: &mut [f64]) {
-        if let Some(dg) = &self.diag {
-            x.iter_mut().zip(dg).for_each(|(v, d)| *v /= d);
+        if self.diagonal {
+            x.iter_mut().zip(&self.dg).for_each(|(v, d)| *v /= d);
             return;
         }
         let n = self.n;
@@ -133,27 +155,41 @@ impl LdpRows {
     pub(crate) fn new(factor: &Factor, rows: &[Vec<f64>]) -> Self {
         let n = factor.dim();
         let m = rows.len();
-        let mut mhat = vec![0.0; m * n];
+        let mut out = Self { n, mhat: vec![0.0; m * n], scale: vec![1.0; m], k: vec![0.0; m * m] };
         let mut norms = vec![0.0; m];
-        for (j, a) in rows.iter().enumerate() {
-            let r = &mut mhat[j * n..(j + 1) * n];
-            r.copy_from_slice(a);
+        out.refill(factor, |j, r| r.copy_from_slice(&rows[j]), &mut norms);
+        out
+    }
+
+    /// Recomputes `M̂`, the scales and `K` in place for a new `A` of the same shape;
+    /// `row(j, out)` writes row j of A into `out` (length n), `norms` is scratch of length m.
+    pub(crate) fn refill(
+        &mut self,
+        factor: &Factor,
+        mut row: impl FnMut(usize, &mut [f64]),
+        norms: &mut [f64],
+    ) {
+        let n = self.n;
+        let m = self.scale.len();
+        for j in 0..m {
+            let r = &mut self.mhat[j * n..(j + 1) * n];
+            row(j, r);
             factor.solve_l(r);
             norms[j] = r.iter().map(|v| v * v).sum::<f64>().sqrt();
         }
         let big = norms.iter().fold(0.0f64, |a, &v| a.max(v));
-        let mut scale = vec![1.0; m];
         for j in 0..m {
-            let r = &mut mhat[j * n..(j + 1) * n];
+            let r = &mut self.mhat[j * n..(j + 1) * n];
+            self.scale[j] = 1.0;
             if norms[j] > 1e-13 * big && norms[j] > 0.0 {
-                scale[j] = 1.0 / norms[j];
-                r.iter_mut().for_each(|v| *v *= scale[j]);
+                self.scale[j] = 1.0 / norms[j];
+                r.iter_mut().for_each(|v| *v *= self.scale[j]);
             } else {
                 // Numerically a constant row: its slack never changes with y.
                 r.iter_mut().for_each(|v| *v = 0.0);
             }
         }
-        let mut k = vec![0.0; m * m];
+        let (mhat, k) = (&self.mhat, &mut self.k);
         for i in 0..m {
             for j in 0..=i {
                 let v: f64 = (0..n).map(|c| mhat[i * n + c] * mhat[j * n + c]).sum();
@@ -161,7 +197,14 @@ impl LdpRows {
                 k[j * m + i] = v;
             }
         }
-        Self { n, mhat, scale, k }
+    }
+
+    /// `self ← other` (same shape), without allocating.
+    pub(crate) fn copy_from(&mut self, other: &LdpRows) {
+        self.n = other.n;
+        self.mhat.copy_from_slice(&other.mhat);
+        self.scale.copy_from_slice(&other.scale);
+        self.k.copy_from_slice(&other.k);
     }
 
     /// `y = Σ_p μ_p M̂_{w_p}`.

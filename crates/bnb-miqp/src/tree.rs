@@ -117,6 +117,11 @@ impl PairTree {
         &self.pairs
     }
 
+    /// Replaces the pairs (same count) without allocating.
+    pub(crate) fn set_pairs(&mut self, pairs: &[(usize, usize)]) {
+        self.pairs.copy_from_slice(pairs);
+    }
+
     /// Sets the map `user objective = alpha · ½‖y‖² + beta` used by the gap test.
     pub(crate) fn set_objective_map(&mut self, alpha: f64, beta: f64) {
         self.alpha = alpha;

@@ -29,6 +29,7 @@ impl Dm {
     }
 
     /// The sub-block `rows r0..r0+nr`, `cols c0..c0+nc` of `m`.
+    #[cfg(test)]
     pub(crate) fn block_of(m: &Dm, r0: usize, c0: usize, nr: usize, nc: usize) -> Self {
         let mut out = Self::zeros(nr, nc);
         for j in 0..nc {
@@ -37,6 +38,25 @@ impl Dm {
             }
         }
         out
+    }
+
+    /// `self ← m` (same shape), without allocating.
+    pub(crate) fn assign_mat(&mut self, m: &Mat<f64>) {
+        debug_assert_eq!((self.rows, self.cols), (m.nrows(), m.ncols()));
+        for j in 0..self.cols {
+            for i in 0..self.rows {
+                self.data[j * self.rows + i] = m[(i, j)];
+            }
+        }
+    }
+
+    /// `self ←` the block of `m` at rows `r0..`, cols `c0..` of `self`'s shape.
+    pub(crate) fn assign_block(&mut self, m: &Dm, r0: usize, c0: usize) {
+        for j in 0..self.cols {
+            for i in 0..self.rows {
+                self.data[j * self.rows + i] = m.at(r0 + i, c0 + j);
+            }
+        }
     }
 
     #[inline]

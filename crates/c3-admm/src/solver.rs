@@ -35,7 +35,6 @@ pub struct C3Solver {
     method: ProjectionMethod,
     dims: Dims,
     n_c: usize,
-    g_diag: Vec<f64>,
     u_diag: Vec<f64>,
     scale: f64,
     model: QpModel,
@@ -53,6 +52,9 @@ pub struct C3Solver {
     w: Vec<Vec<f64>>,
     targets: Vec<Vec<f64>>,
     lin_scratch: Vec<f64>,
+    /// Update projectors in place on an LCS change (always, except in the tests that
+    /// compare it with the rebuild path).
+    in_place: bool,
 }
 
 impl std::fmt::Debug for C3Solver {
@@ -82,6 +84,7 @@ impl C3Solver {
         let n_c = g_diag.len();
         let m = dims.n_lambda + dims.n_u;
         let (scale, scaled) = scale_lcs(problem.lcs(), options.scale_lcs)?;
+        let scaled = scaled.unwrap_or_else(|| problem.lcs().to_vec());
         let model = QpModel::new(&problem, &scaled, &g_diag, with_eta);
         let bounded = build_bounded(&problem, &model, scale, &options)?;
         let pool = if options.threads > 1 {
@@ -114,18 +117,24 @@ impl C3Solver {
             w: vec![vec![0.0; n_c]; horizon],
             targets: vec![vec![0.0; n_c]; horizon],
             lin_scratch: Vec::new(),
+            in_place: true,
             problem,
             options,
             method,
             dims,
             n_c,
-            g_diag,
             u_diag,
             scale,
             model,
             bounded,
         };
-        solver.projectors = solver.build_projectors(&scaled)?;
+        solver.projectors = Setup {
+            method: solver.method,
+            options: &solver.options,
+            u_diag: &solver.u_diag,
+            horizon: solver.problem.horizon(),
+        }
+        .build_projectors(&scaled)?;
         // A QP that is not strictly convex is a modelling error: report it now.
         {
             solver.hess.assign_combination(&solver.model.base, 1.0, &solver.model.pen);
@@ -144,29 +153,6 @@ impl C3Solver {
         Ok(solver)
     }
 
-    fn build_projectors(&self, scaled: &[Lcs]) -> Result<Vec<Box<dyn Projection>>, C3Error> {
-        let with_eta = self.method.uses_eta();
-        let build = |lcs: &Lcs| -> Result<Box<dyn Projection>, C3Error> {
-            let setup = ProjectionSetup::from_lcs(lcs, &self.u_diag, with_eta, self.options.big_m)?;
-            self.method.build(setup, &self.options)
-        };
-        let horizon = self.problem.horizon();
-        if scaled.len() == 1 {
-            // One LCS for every knot: set up once, copy the rest.
-            let first = build(&scaled[0])?;
-            let mut out = Vec::with_capacity(horizon);
-            for _ in 1..horizon {
-                out.push(match first.boxed_clone() {
-                    Some(p) => p,
-                    None => build(&scaled[0])?,
-                });
-            }
-            out.push(first);
-            return Ok(out);
-        }
-        scaled.iter().map(build).collect()
-    }
-
     /// The problem (with the current LCS and target).
     pub fn problem(&self) -> &C3Problem {
         &self.problem
@@ -179,7 +165,9 @@ impl C3Solver {
 
     /// Replaces the LCS (one for every knot, or N). If it equals the current one nothing
     /// is rebuilt, so factorizations and warm starts are kept; otherwise the scaling, the
-    /// QP model and the projections are rebuilt (warm starts are lost).
+    /// QP model and the projections are updated in place (projections that cannot update
+    /// in place are rebuilt), the factorizations are invalidated, and the B&B projections
+    /// restart from the mode of the previous solve's first iteration.
     pub fn set_lcs(&mut self, lcs: Vec<Lcs>) -> Result<(), C3Error> {
         if lcs.as_slice() == self.problem.lcs() {
             return Ok(());
@@ -196,18 +184,17 @@ impl C3Solver {
             }
         }
         self.scale = scale;
-        self.model = QpModel::new(&self.problem, &scaled, &self.g_diag, self.method.uses_eta());
-        self.bounded = build_bounded(&self.problem, &self.model, scale, &self.options)?;
-        let projectors = self.build_projectors(&scaled)?;
-        let old = std::mem::replace(&mut self.projectors, projectors);
-        // The B&B mode of the previous solve's first iteration seeds each knot's new projector.
-        for (p, o) in self.projectors.iter_mut().zip(&old) {
-            if let Some(mode) = o.warm_mode() {
-                p.seed_warm_mode(mode);
-            }
-        }
         self.factor_valid.iter_mut().for_each(|v| *v = false);
-        Ok(())
+        let scaled: &[Lcs] = scaled.as_deref().unwrap_or(self.problem.lcs());
+        self.model.set_lcs(scaled);
+        self.bounded = build_bounded(&self.problem, &self.model, scale, &self.options)?;
+        let setup = Setup {
+            method: self.method,
+            options: &self.options,
+            u_diag: &self.u_diag,
+            horizon: self.problem.horizon(),
+        };
+        setup.update_projectors(&mut self.projectors, scaled, self.in_place)
     }
 
     /// Replaces the target trajectory (one state or N + 1). Keeps factorizations and warm
@@ -408,6 +395,9 @@ impl C3Solver {
         }
         match self.options.qp {
             QpMethod::Riccati => {
+                // With ρ_s = 1 every iteration has the same Hessian: one factorization
+                // serves them all.
+                let i = if self.options.rho_scale == 1.0 { 0 } else { i };
                 if !self.factor_valid[i] {
                     self.hess.assign_combination(&self.model.base, rho, &self.model.pen);
                     *factorizations += 1;
@@ -480,8 +470,81 @@ impl C3Solver {
     }
 }
 
-/// s = ‖A₀‖_F/‖D₀‖_F and the scaled LCS (D ← sD, E ← E/s, H ← H/s, c ← c/s), or s = 1.
-fn scale_lcs(lcs: &[Lcs], enabled: bool) -> Result<(f64, Vec<Lcs>), C3Error> {
+/// What building or updating the projectors needs from the solver.
+struct Setup<'a> {
+    method: ProjectionMethod,
+    options: &'a C3Options,
+    u_diag: &'a [f64],
+    horizon: usize,
+}
+
+impl Setup<'_> {
+    fn setup(&self, lcs: &Lcs) -> Result<ProjectionSetup, C3Error> {
+        ProjectionSetup::from_lcs(lcs, self.u_diag, self.method.uses_eta(), self.options.big_m)
+    }
+
+    /// One projector per knot (`scaled` holds 1 or N LCS).
+    fn build_projectors(&self, scaled: &[Lcs]) -> Result<Vec<Box<dyn Projection>>, C3Error> {
+        let build = |lcs: &Lcs| self.method.build(self.setup(lcs)?, self.options);
+        let horizon = self.horizon;
+        if scaled.len() == 1 {
+            // One LCS for every knot: set up once, copy the rest.
+            let first = build(&scaled[0])?;
+            let mut out = Vec::with_capacity(horizon);
+            for _ in 1..horizon {
+                out.push(match first.boxed_clone() {
+                    Some(p) => p,
+                    None => build(&scaled[0])?,
+                });
+            }
+            out.push(first);
+            return Ok(out);
+        }
+        scaled.iter().map(build).collect()
+    }
+
+    /// Updates the projectors in place for a new (scaled) LCS list; methods without an
+    /// in-place update are rebuilt and seeded with their predecessor's first-iteration mode.
+    fn update_projectors(
+        &self,
+        projectors: &mut Vec<Box<dyn Projection>>,
+        scaled: &[Lcs],
+        in_place: bool,
+    ) -> Result<(), C3Error> {
+        let first = self.setup(&scaled[0])?;
+        if !(in_place && projectors[0].update_setup(&first)?) {
+            let new = self.build_projectors(scaled)?;
+            let old = std::mem::replace(projectors, new);
+            for (p, o) in projectors.iter_mut().zip(&old) {
+                if let Some(mode) = o.warm_mode() {
+                    p.seed_warm_mode(mode);
+                }
+            }
+            return Ok(());
+        }
+        for k in 1..projectors.len() {
+            let (lead, rest) = projectors.split_at_mut(k);
+            let p = &mut rest[0];
+            // Knots sharing one LCS copy knot 0's freshly computed data.
+            if scaled.len() == 1 && p.update_like(lead[0].as_ref()) {
+                continue;
+            }
+            let setup = if scaled.len() == 1 { first.clone() } else { self.setup(&scaled[k])? };
+            if !p.update_setup(&setup)? {
+                let mut fresh = self.method.build(setup, self.options)?;
+                if let Some(mode) = p.warm_mode() {
+                    fresh.seed_warm_mode(mode);
+                }
+                *p = fresh;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// s = ‖A₀‖_F/‖D₀‖_F and the scaled LCS (D ← sD, E ← E/s, H ← H/s, c ← c/s), or s = 1
+/// and `None` (use `lcs` as it is: no copy).
+fn scale_lcs(lcs: &[Lcs], enabled: bool) -> Result<(f64, Option<Vec<Lcs>>), C3Error> {
     let fro = |m: &faer::Mat<f64>| -> f64 {
         (0..m.ncols())
             .map(|j| (0..m.nrows()).map(|i| m[(i, j)] * m[(i, j)]).sum::<f64>())
@@ -489,11 +552,13 @@ fn scale_lcs(lcs: &[Lcs], enabled: bool) -> Result<(f64, Vec<Lcs>), C3Error> {
             .sqrt()
     };
     let first = &lcs[0];
+    if !enabled || first.dims().n_lambda == 0 {
+        return Ok((1.0, None));
+    }
     let dn = fro(first.d());
-    let s =
-        if enabled && first.dims().n_lambda > 0 && dn > 0.0 { fro(first.a()) / dn } else { 1.0 };
+    let s = if dn > 0.0 { fro(first.a()) / dn } else { 1.0 };
     if s == 1.0 {
-        return Ok((1.0, lcs.to_vec()));
+        return Ok((1.0, None));
     }
     let scaled = lcs
         .iter()
@@ -511,7 +576,7 @@ fn scale_lcs(lcs: &[Lcs], enabled: bool) -> Result<(f64, Vec<Lcs>), C3Error> {
             )
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((s, scaled))
+    Ok((s, Some(scaled)))
 }
 
 /// The bounded QP when the problem has bounds (force rows rescaled to λ' = λ/s).
@@ -536,4 +601,175 @@ fn build_bounded(
         })
         .collect();
     Ok(Some(BoundedQp::new(model, &bounds, options.admm_iter, options.warm_start)?))
+}
+
+#[cfg(test)]
+mod tests {
+    //! `set_lcs` updates the QP model and the projectors in place; these tests check that
+    //! a solver carried through a sequence of changing LCSs answers exactly as a solver
+    //! built afresh for each (the B&B is exact, so its warm start may only change speed).
+
+    use super::*;
+    use crate::options::BlockWeights;
+    use crate::problem::C3Costs;
+    use faer::Mat;
+    use lcs_model::LcsData;
+
+    fn pivot_points() -> Vec<(Lcs, Vec<f64>)> {
+        #[derive(serde::Deserialize)]
+        struct Point {
+            #[serde(flatten)]
+            lcs: LcsData,
+            x: Vec<f64>,
+        }
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/pivot_lcs_public.json");
+        let raw: Vec<Point> =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        raw.into_iter().map(|p| (Lcs::from_data(&p.lcs).unwrap(), p.x)).collect()
+    }
+
+    fn problem(lcs: Vec<Lcs>, horizon: usize) -> C3Problem {
+        let diag =
+            |v: &[f64]| Mat::from_fn(v.len(), v.len(), |i, j| if i == j { v[i] } else { 0.0 });
+        let q = diag(&[100.0, 11.0, 100.0, 9.0, 100.0, 11.0, 50.0, 1.0, 50.0, 1.0]);
+        let costs = C3Costs::uniform(q.clone(), diag(&[0.01; 4]), q, horizon, 1.0).unwrap();
+        let target =
+            vec![0.0, 0.0, 2f64.sqrt(), 0.0, std::f64::consts::FRAC_PI_4, 0.0, 0.9, 0.0, 0.9, 0.0];
+        C3Problem::new(lcs, costs).unwrap().with_target(vec![target]).unwrap()
+    }
+
+    fn options(projection: ProjectionMethod, scale_lcs: bool, rho_scale: f64) -> C3Options {
+        C3Options {
+            admm_iter: 5,
+            rho_scale,
+            g: BlockWeights::scalars(0.02, 0.02, 0.02, 0.02),
+            u: BlockWeights::scalars(1000.0, 1.0, 1.0, 1.0),
+            scale_lcs,
+            projection,
+            ..C3Options::default()
+        }
+    }
+
+    fn assert_same(a: &C3Solution, b: &C3Solution, label: &str) {
+        let flat = |s: &C3Solution| -> Vec<f64> {
+            s.x.iter().chain(&s.u).chain(&s.lambda).chain(&s.delta).flatten().copied().collect()
+        };
+        let (fa, fb) = (flat(a), flat(b));
+        assert_eq!(fa.len(), fb.len());
+        for (p, q) in fa.iter().zip(&fb) {
+            assert!((p - q).abs() <= 1e-9 * (1.0 + q.abs()), "{label}: {p} vs {q}");
+        }
+        assert_eq!(a.projection_failures, b.projection_failures, "{label}");
+        assert_eq!(a.qp_failures, b.qp_failures, "{label}");
+    }
+
+    /// Runs `reused` through `lcs(step)` and compares every solve with `other(step)`.
+    fn run_sequence(
+        opts: &C3Options,
+        horizon: usize,
+        steps: usize,
+        lcs: impl Fn(usize) -> Vec<Lcs>,
+        mut other: impl FnMut(usize, &[f64]) -> C3Solution,
+        label: &str,
+    ) {
+        let pts = pivot_points();
+        let mut reused = C3Solver::new(problem(lcs(0), horizon), opts.clone()).unwrap();
+        for step in 1..=steps {
+            reused.set_lcs(lcs(step)).unwrap();
+            let x = &pts[step % pts.len()].1;
+            let a = reused.solve(x).unwrap();
+            let b = other(step, x);
+            let label = format!("{label} step {step}");
+            assert_same(&a, &b, &label);
+            let want = if opts.rho_scale == 1.0 { 1 } else { opts.admm_iter + 1 };
+            assert_eq!(a.factorizations, want, "{label}: one factorization per distinct ρ");
+        }
+    }
+
+    fn configs() -> Vec<(C3Options, String)> {
+        let mut out = Vec::new();
+        for (method, scale, rho_scale) in [
+            (ProjectionMethod::Miqp, false, 1.1),
+            (ProjectionMethod::Miqp, true, 1.1),
+            (ProjectionMethod::Miqp, false, 1.0),
+            (ProjectionMethod::Lcp, true, 1.1),
+        ] {
+            out.push((
+                options(method, scale, rho_scale),
+                format!("{method} scale {scale} ρ_s {rho_scale}"),
+            ));
+        }
+        out
+    }
+
+    #[test]
+    fn set_lcs_in_place_equals_a_fresh_solver_without_warm_start() {
+        // Without warm starts a solve depends only on the data, so the solver carried
+        // through the sequence must answer as one built for each LCS.
+        let pts = pivot_points();
+        let n = pts.len();
+        for (mut opts, label) in configs() {
+            opts.warm_start = false;
+            let shared = |s: usize| vec![pts[s % n].0.clone()];
+            run_sequence(
+                &opts,
+                6,
+                2 * n,
+                shared,
+                |s, x| {
+                    C3Solver::new(problem(shared(s), 6), opts.clone()).unwrap().solve(x).unwrap()
+                },
+                &label,
+            );
+            let varying = |s: usize| (0..5).map(|k| pts[(k + s) % n].0.clone()).collect();
+            run_sequence(
+                &opts,
+                5,
+                n,
+                varying,
+                |s, x| {
+                    C3Solver::new(problem(varying(s), 5), opts.clone()).unwrap().solve(x).unwrap()
+                },
+                &format!("{label} time-varying"),
+            );
+        }
+    }
+
+    #[test]
+    fn set_lcs_in_place_equals_rebuilding_the_projectors_with_warm_start() {
+        // With warm starts the reference is the rebuild path (new projectors seeded with
+        // the previous first-iteration modes), which the in-place update must reproduce.
+        let pts = pivot_points();
+        let n = pts.len();
+        for (opts, label) in configs() {
+            let shared = |s: usize| vec![pts[s % n].0.clone()];
+            let mut rebuilt = C3Solver::new(problem(shared(0), 6), opts.clone()).unwrap();
+            rebuilt.in_place = false;
+            run_sequence(
+                &opts,
+                6,
+                2 * n,
+                shared,
+                |s, x| {
+                    rebuilt.set_lcs(shared(s)).unwrap();
+                    rebuilt.solve(x).unwrap()
+                },
+                &label,
+            );
+            let varying = |s: usize| (0..5).map(|k| pts[(k + s) % n].0.clone()).collect();
+            let mut rebuilt = C3Solver::new(problem(varying(0), 5), opts.clone()).unwrap();
+            rebuilt.in_place = false;
+            run_sequence(
+                &opts,
+                5,
+                n,
+                varying,
+                |s, x| {
+                    rebuilt.set_lcs(varying(s)).unwrap();
+                    rebuilt.solve(x).unwrap()
+                },
+                &format!("{label} time-varying"),
+            );
+        }
+    }
 }

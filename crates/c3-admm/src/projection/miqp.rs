@@ -137,6 +137,44 @@ impl Projection for MiqpProjection {
             let _ = self.solver.set_warm_mode(mode);
         }
     }
+
+    fn update_setup(&mut self, setup: &ProjectionSetup) -> Result<bool, C3Error> {
+        self.solver
+            .update(&cc_problem(setup))
+            .map_err(|e| C3Error::ProjectionSetup { method: "miqp", message: e.to_string() })?;
+        self.restart_as_seeded();
+        Ok(true)
+    }
+
+    fn update_like(&mut self, leader: &dyn Projection) -> bool {
+        let Some(leader) = leader.as_any().and_then(|a| a.downcast_ref::<MiqpProjection>()) else {
+            return false;
+        };
+        if self.solver.copy_problem_from(&leader.solver).is_err() {
+            return false;
+        }
+        self.restart_as_seeded();
+        true
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
+    }
+}
+
+impl MiqpProjection {
+    /// The warm state of a projector built afresh for the new data and seeded with this
+    /// one's first-iteration mode (what `C3Solver::set_lcs` did by rebuilding): the B&B
+    /// state is cold except for that mode, and the iteration count restarts.
+    fn restart_as_seeded(&mut self) {
+        self.solver.reset_warm_start();
+        if self.warm_start && !self.first_mode.is_empty() {
+            // The length is the number of pairs, so this cannot fail.
+            let _ = self.solver.set_warm_mode(&self.first_mode);
+        }
+        self.first_mode.clear();
+        self.calls = 0;
+    }
 }
 
 /// Exact projection for the report's big-M model (`bnb_miqp::BigMSolver`): λ ≤ M(1 − s),

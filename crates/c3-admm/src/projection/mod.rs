@@ -126,6 +126,30 @@ pub trait Projection: Send {
     /// change). Changes only the search effort, never the result; a mode of the wrong length
     /// is ignored.
     fn seed_warm_mode(&mut self, _mode: &[PairSide]) {}
+
+    /// Replaces the knot's data by `setup` (same dimensions, metric and method) in place,
+    /// reusing the projector's buffers, after an LCS change. Afterwards the projector must
+    /// behave exactly like a new one built from `setup` and seeded
+    /// ([`seed_warm_mode`](Projection::seed_warm_mode)) with this one's
+    /// [`warm_mode`](Projection::warm_mode). `Ok(false)` (the default) means "not
+    /// supported": the solver then builds a new projector.
+    fn update_setup(&mut self, _setup: &ProjectionSetup) -> Result<bool, C3Error> {
+        Ok(false)
+    }
+
+    /// Like [`update_setup`](Projection::update_setup) with the data of `leader`, a
+    /// projector of the same method that was just updated to the same setup (knots
+    /// sharing one LCS), so nothing is recomputed. `false` (the default) means "not
+    /// supported"; the solver then calls `update_setup`.
+    fn update_like(&mut self, _leader: &dyn Projection) -> bool {
+        false
+    }
+
+    /// `self` as [`Any`](std::any::Any), for [`update_like`](Projection::update_like) to
+    /// recognise a leader of its own type. `None` by default.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
 }
 
 /// The data of one knot's projection.

@@ -132,7 +132,9 @@ pub(crate) struct RiccatiFactor {
     n_fixed: usize,
     /// P_k for k = 1..N at index k (index 0 unused).
     p: Vec<Dm>,
-    /// Feedback K_k (m × n), k ≥ 1.
+    /// Y_k = L_k⁻¹Ĥ_vx (m × n), k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never formed
+    /// (the passes apply L_k⁻ᵀ to vectors instead, which saves a triangular solve with n
+    /// right-hand sides per knot and factorization).
     k: Vec<Dm>,
     /// Cholesky factors of Ĥ_vv at k ≥ 1 (index 0: the full Ĥ_vv at knot 0).
     l: Vec<Dm>,
@@ -148,6 +150,7 @@ pub(crate) struct RiccatiFactor {
     pb: Dm,
     // Linear-pass scratch.
     pvec: Vec<Vec<f64>>,
+    /// g_k = L_k⁻¹ĥ_v (the feedforward is k_k = −L_k⁻ᵀg_k).
     kff: Vec<Vec<f64>>,
     s: Vec<f64>,
     hu: Vec<f64>,
@@ -220,16 +223,12 @@ impl RiccatiFactor {
             rest.copy_from(&hess.hxx[k]);
             gemm_tn_sym(rest, 1.0, a, &self.pa);
             cholesky_in_place(&mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
-            // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = (L⁻¹Ĥ_vx)ᵀ(L⁻¹Ĥ_vx), and K = −L⁻ᵀ(L⁻¹Ĥ_vx),
-            // all in the K buffer that holds Ĥ_vx.
+            // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = YᵀY with Y = L⁻¹Ĥ_vx, in the buffer that
+            // holds Ĥ_vx.
             let kk = &mut self.k[k];
             forward_subst_mat(&self.l[k], kk);
             gemm_tn_sym(rest, -1.0, kk, kk);
             rest.symmetrize();
-            backward_subst_mat(&self.l[k], kk);
-            for x in &mut kk.data {
-                *x = -*x;
-            }
         }
         self.l[0].copy_from(&self.huu0);
         self.full_ok = cholesky_in_place(&mut self.l[0]).is_ok();
@@ -276,14 +275,14 @@ impl RiccatiFactor {
             if k == 0 {
                 break;
             }
-            let kff = &mut self.kff[k];
-            kff.copy_from_slice(&self.hu);
-            cholesky_solve(&self.l[k], kff);
-            kff.iter_mut().for_each(|x| *x = -*x);
+            // g = L⁻¹ĥ_v: k_k = −L⁻ᵀg and Kᵀĥ_v = −Yᵀg.
+            let g = &mut self.kff[k];
+            g.copy_from_slice(&self.hu);
+            forward_subst(&self.l[k], g);
             let pk = &mut self.pvec[k];
             pk.copy_from_slice(&lin.hx[k]);
             gemv_t(pk, 1.0, a, &self.s);
-            gemv_t(pk, 1.0, &self.k[k], &self.hu);
+            gemv_t(pk, -1.0, &self.k[k], g);
         }
         // Knot 0: ĥ_v0 = h_v + B̄ᵀs + Ĥ_vx x₀, then minimise ½vᵀĤ_vv v + ĥ_v0ᵀv.
         gemv_n(&mut self.hu, 1.0, &self.hux0, x0);
@@ -315,9 +314,12 @@ impl RiccatiFactor {
             let (xk, rest) = out.x.split_at_mut((k + 1) * n);
             let xk = &xk[k * n..];
             if k > 0 {
+                // v_k = k_k + K_k x_k = −L⁻ᵀ(g_k + Y_k x_k).
                 let vk = &mut out.v[k * m..(k + 1) * m];
                 vk.copy_from_slice(&self.kff[k]);
                 gemv_n(vk, 1.0, &self.k[k], xk);
+                backward_subst(&self.l[k], vk);
+                vk.iter_mut().for_each(|x| *x = -*x);
             }
             let xn = &mut rest[..n];
             xn.copy_from_slice(&dynamics.c[k]);
@@ -333,13 +335,5 @@ fn forward_subst_mat(l: &Dm, b: &mut Dm) {
     let n = l.rows;
     for j in 0..b.cols {
         forward_subst(l, &mut b.data[j * n..(j + 1) * n]);
-    }
-}
-
-/// `B ← L⁻ᵀ B` for a lower-triangular `L`.
-fn backward_subst_mat(l: &Dm, b: &mut Dm) {
-    let n = l.rows;
-    for j in 0..b.cols {
-        backward_subst(l, &mut b.data[j * n..(j + 1) * n]);
     }
 }

@@ -18,7 +18,7 @@ pub(crate) mod lq;
 
 use lcs_model::{Dims, Lcs};
 
-use crate::dense::{Dm, gemm_tn, gemv_n, gemv_t};
+use crate::dense::{Dm, gemv_n, gemv_t};
 use crate::problem::C3Problem;
 use lq::{LqDynamics, LqHessian, LqLinear};
 
@@ -41,6 +41,8 @@ pub(crate) struct QpModel {
     q_xd: Vec<Vec<f64>>,
     /// 2·R_k (for the input-change penalty).
     r2: Vec<Dm>,
+    /// Scratch for the C3+ penalty Hessian over ζ (nz × nz; empty without η).
+    hp: Dm,
 }
 
 impl QpModel {
@@ -53,17 +55,97 @@ impl QpModel {
         let nz = dims.n_z();
         let horizon = problem.horizon();
         let costs = problem.costs();
-        let mut dynamics =
-            LqDynamics { a: Vec::with_capacity(horizon), bv: Vec::new(), c: Vec::new() };
+        let dynamics = LqDynamics {
+            a: vec![Dm::zeros(n, n); horizon],
+            bv: vec![Dm::zeros(n, m); horizon],
+            c: vec![vec![0.0; n]; horizon],
+        };
         let mut base = LqHessian::zeros(n, m, horizon);
         let mut pen = LqHessian::zeros(n, m, horizon);
-        let mut js = Vec::new();
-        let mut cs = Vec::new();
         let mut r2 = Vec::with_capacity(horizon);
         for k in 0..horizon {
+            // Stage Hessians over ζ = (x, λ, u): 2Q on x, 2R on u; 2G⁰ diagonal.
+            let q = &costs.q[k];
+            for j in 0..n {
+                for i in 0..n {
+                    *base.hxx[k].at_mut(i, j) = 2.0 * q[(i, j)];
+                }
+            }
+            let r = &costs.r[k];
+            let mut r2k = Dm::zeros(nu, nu);
+            for j in 0..nu {
+                for i in 0..nu {
+                    *base.hvv[k].at_mut(nl + i, nl + j) = 2.0 * r[(i, j)];
+                    *r2k.at_mut(i, j) = 2.0 * r[(i, j)];
+                }
+            }
+            r2.push(r2k);
+            if !with_eta {
+                for i in 0..n {
+                    *pen.hxx[k].at_mut(i, i) = 2.0 * g_diag[i];
+                }
+                for i in 0..m {
+                    *pen.hvv[k].at_mut(i, i) = 2.0 * g_diag[n + i];
+                }
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                *base.hn.at_mut(i, j) = 2.0 * costs.q_n[(i, j)];
+            }
+        }
+        let q_xd = target_terms(problem);
+        let (js, cs) = if with_eta {
+            (vec![Dm::zeros(nl, nz); horizon], vec![vec![0.0; nl]; horizon])
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let mut model = Self {
+            dims,
+            with_eta,
+            dynamics,
+            base,
+            pen,
+            g_diag: g_diag.to_vec(),
+            j: js,
+            c: cs,
+            q_xd,
+            r2,
+            hp: if with_eta { Dm::zeros(nz, nz) } else { Dm::zeros(0, 0) },
+        };
+        model.set_lcs(lcs);
+        model
+    }
+
+    /// Replaces the LCS-dependent data (dynamics; with C3+ also J, c and the penalty
+    /// Hessian) in place. Knots sharing one LCS (`lcs.len() == 1`) copy knot 0's blocks.
+    pub(crate) fn set_lcs(&mut self, lcs: &[Lcs]) {
+        let Dims { n_x: n, n_lambda: nl, n_u: nu } = self.dims;
+        let nz = self.dims.n_z();
+        let horizon = self.dynamics.a.len();
+        for k in 0..horizon {
+            if k > 0 && lcs.len() == 1 {
+                let (done, rest) = self.dynamics.a.split_at_mut(k);
+                rest[0].copy_from(&done[0]);
+                let (done, rest) = self.dynamics.bv.split_at_mut(k);
+                rest[0].copy_from(&done[0]);
+                let (done, rest) = self.dynamics.c.split_at_mut(k);
+                rest[0].copy_from_slice(&done[0]);
+                if self.with_eta {
+                    let (done, rest) = self.j.split_at_mut(k);
+                    rest[0].copy_from(&done[0]);
+                    let (done, rest) = self.c.split_at_mut(k);
+                    rest[0].copy_from_slice(&done[0]);
+                    for blocks in [&mut self.pen.hxx, &mut self.pen.hvx, &mut self.pen.hvv] {
+                        let (done, rest) = blocks.split_at_mut(k);
+                        rest[0].copy_from(&done[0]);
+                    }
+                }
+                continue;
+            }
             let l = &lcs[k.min(lcs.len() - 1)];
-            dynamics.a.push(Dm::from_mat(l.a()));
-            let mut bv = Dm::zeros(n, m);
+            self.dynamics.a[k].assign_mat(l.a());
+            let bv = &mut self.dynamics.bv[k];
             for i in 0..n {
                 for j in 0..nl {
                     *bv.at_mut(i, j) = l.d()[(i, j)];
@@ -72,32 +154,10 @@ impl QpModel {
                     *bv.at_mut(i, nl + j) = l.b()[(i, j)];
                 }
             }
-            dynamics.bv.push(bv);
-            dynamics.c.push(l.dvec().to_vec());
-
-            // Full stage Hessians over ζ = (x, λ, u), then split.
-            let mut hb = Dm::zeros(nz, nz);
-            let mut hp = Dm::zeros(nz, nz);
-            let q = &costs.q[k];
-            for j in 0..n {
-                for i in 0..n {
-                    *hb.at_mut(i, j) = 2.0 * q[(i, j)];
-                }
-            }
-            let r = &costs.r[k];
-            let mut r2k = Dm::zeros(nu, nu);
-            for j in 0..nu {
-                for i in 0..nu {
-                    *hb.at_mut(n + nl + i, n + nl + j) = 2.0 * r[(i, j)];
-                    *r2k.at_mut(i, j) = 2.0 * r[(i, j)];
-                }
-            }
-            r2.push(r2k);
-            for i in 0..nz {
-                *hp.at_mut(i, i) = 2.0 * g_diag[i];
-            }
-            if with_eta {
-                let mut jm = Dm::zeros(nl, nz);
+            self.dynamics.c[k].copy_from_slice(l.dvec());
+            if self.with_eta {
+                let g = &self.g_diag;
+                let jm = &mut self.j[k];
                 for i in 0..nl {
                     for c in 0..n {
                         *jm.at_mut(i, c) = l.e()[(i, c)];
@@ -109,41 +169,27 @@ impl QpModel {
                         *jm.at_mut(i, n + nl + c) = l.h()[(i, c)];
                     }
                 }
-                let mut gj = jm.clone();
-                for c in 0..nz {
-                    for i in 0..nl {
-                        *gj.at_mut(i, c) *= 2.0 * g_diag[nz + i];
+                // 2·(G⁰ + JᵀG⁰_η J) over ζ, then split into the blocks.
+                let hp = &mut self.hp;
+                hp.fill_zero();
+                for i in 0..nz {
+                    *hp.at_mut(i, i) = 2.0 * g[i];
+                }
+                for c2 in 0..nz {
+                    for c1 in 0..nz {
+                        let mut acc = 0.0;
+                        for i in 0..nl {
+                            acc += jm.at(i, c1) * (2.0 * g[nz + i] * jm.at(i, c2));
+                        }
+                        *hp.at_mut(c1, c2) += acc;
                     }
                 }
-                gemm_tn(&mut hp, 1.0, &jm, &gj);
                 hp.symmetrize();
-                js.push(jm);
-                cs.push(l.c().to_vec());
+                self.pen.hxx[k].assign_block(hp, 0, 0);
+                self.pen.hvx[k].assign_block(hp, n, 0);
+                self.pen.hvv[k].assign_block(hp, n, n);
+                self.c[k].copy_from_slice(l.c());
             }
-            base.hxx[k] = Dm::block_of(&hb, 0, 0, n, n);
-            base.hvx[k] = Dm::block_of(&hb, n, 0, m, n);
-            base.hvv[k] = Dm::block_of(&hb, n, n, m, m);
-            pen.hxx[k] = Dm::block_of(&hp, 0, 0, n, n);
-            pen.hvx[k] = Dm::block_of(&hp, n, 0, m, n);
-            pen.hvv[k] = Dm::block_of(&hp, n, n, m, m);
-        }
-        for j in 0..n {
-            for i in 0..n {
-                *base.hn.at_mut(i, j) = 2.0 * costs.q_n[(i, j)];
-            }
-        }
-        let q_xd = target_terms(problem);
-        Self {
-            dims,
-            with_eta,
-            dynamics,
-            base,
-            pen,
-            g_diag: g_diag.to_vec(),
-            j: js,
-            c: cs,
-            q_xd,
-            r2,
         }
     }
 
