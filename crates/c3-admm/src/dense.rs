@@ -140,6 +140,102 @@ fn sparse_pattern(col: &[f64], idx: &mut [usize; 64]) -> Option<usize> {
     (2 * k < col.len()).then_some(k)
 }
 
+/// The nonzero rows of each column of a matrix, found once for a matrix that is used in
+/// many products (the LCS blocks A_k, B̄_k in every Riccati factorization), with the same
+/// sparse-or-dense decision per column as the `gemm_tn`-family kernels make per call, so
+/// the `_pat` kernels give bit-identical results.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct ColPattern {
+    /// Column j's rows are `rows[start[j]..start[j + 1]]`.
+    start: Vec<usize>,
+    rows: Vec<usize>,
+    /// Whether column j takes the sparse path.
+    sparse: Vec<bool>,
+}
+
+impl ColPattern {
+    /// Recomputes the pattern of `m` in place.
+    pub(crate) fn refill(&mut self, m: &Dm) {
+        self.start.clear();
+        self.rows.clear();
+        self.sparse.clear();
+        for j in 0..m.cols {
+            let col = m.col(j);
+            self.start.push(self.rows.len());
+            let k0 = self.rows.len();
+            self.rows.extend(col.iter().enumerate().filter(|(_, v)| **v != 0.0).map(|(r, _)| r));
+            let k = self.rows.len() - k0;
+            self.sparse.push(col.len() <= 64 && 2 * k < col.len());
+        }
+        self.start.push(self.rows.len());
+    }
+
+    /// The nonzero rows of column j when it takes the sparse path.
+    #[inline]
+    fn sparse_col(&self, j: usize) -> Option<&[usize]> {
+        self.sparse[j].then(|| &self.rows[self.start[j]..self.start[j + 1]])
+    }
+}
+
+/// [`gemm_tn`] with the pattern of `a` precomputed.
+pub(crate) fn gemm_tn_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
+    debug_assert_eq!(a.rows, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.cols, b.cols));
+    for i in 0..a.cols {
+        let ai = a.col(i);
+        match pat.sparse_col(i) {
+            Some(idx) => {
+                for j in 0..b.cols {
+                    let bj = b.col(j);
+                    let s: f64 = idx.iter().map(|&r| ai[r] * bj[r]).sum();
+                    *c.at_mut(i, j) += alpha * s;
+                }
+            }
+            None => {
+                for j in 0..b.cols {
+                    let s: f64 = ai.iter().zip(b.col(j)).map(|(x, y)| x * y).sum();
+                    *c.at_mut(i, j) += alpha * s;
+                }
+            }
+        }
+    }
+}
+
+/// [`gemm_tn_sym`] with the pattern of `a` precomputed.
+pub(crate) fn gemm_tn_sym_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
+    debug_assert_eq!(a.rows, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.cols, b.cols));
+    let n = a.cols;
+    for i in 0..n {
+        let ai = a.col(i);
+        let pattern = pat.sparse_col(i);
+        for j in 0..=i {
+            let bj = b.col(j);
+            let s: f64 = match pattern {
+                Some(idx) => idx.iter().map(|&r| ai[r] * bj[r]).sum(),
+                None => ai.iter().zip(bj).map(|(x, y)| x * y).sum(),
+            };
+            *c.at_mut(i, j) += alpha * s;
+            if i != j {
+                *c.at_mut(j, i) += alpha * s;
+            }
+        }
+    }
+}
+
+/// [`gemv_t`] with the pattern of `a` precomputed.
+pub(crate) fn gemv_t_pat(y: &mut [f64], alpha: f64, a: &Dm, pat: &ColPattern, x: &[f64]) {
+    debug_assert_eq!((a.cols, a.rows), (y.len(), x.len()));
+    for (i, yi) in y.iter_mut().enumerate() {
+        let ai = a.col(i);
+        let s: f64 = match pat.sparse_col(i) {
+            Some(idx) => idx.iter().map(|&r| ai[r] * x[r]).sum(),
+            None => ai.iter().zip(x).map(|(p, q)| p * q).sum(),
+        };
+        *yi += alpha * s;
+    }
+}
+
 /// `c ← c + α aᵀ b`.
 pub(crate) fn gemm_tn(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm) {
     debug_assert_eq!(a.rows, b.rows);

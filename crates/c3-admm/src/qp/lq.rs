@@ -23,19 +23,41 @@
 //! because x₀ is known, which also lets λ₀ be fixed without changing the factorization.
 
 use crate::dense::{
-    Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn, gemm_tn,
-    gemm_tn_sym, gemv_n, gemv_t,
+    ColPattern, Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn,
+    gemm_tn_pat, gemm_tn_sym, gemm_tn_sym_pat, gemv_n, gemv_t, gemv_t_pat,
 };
 
 /// Dynamics `x_{k+1} = A_k x_k + B̄_k v_k + c_k` for k = 0..N−1.
+///
+/// The column patterns of A_k and B̄_k (mostly zeros for an LCS) are kept next to them:
+/// whoever changes `a` or `bv` calls [`refresh_patterns`](Self::refresh_patterns).
 #[derive(Debug, Clone)]
 pub(crate) struct LqDynamics {
     pub(crate) a: Vec<Dm>,
     pub(crate) bv: Vec<Dm>,
     pub(crate) c: Vec<Vec<f64>>,
+    a_pat: Vec<ColPattern>,
+    bv_pat: Vec<ColPattern>,
 }
 
 impl LqDynamics {
+    pub(crate) fn new(a: Vec<Dm>, bv: Vec<Dm>, c: Vec<Vec<f64>>) -> Self {
+        let mut d = Self { a, bv, c, a_pat: Vec::new(), bv_pat: Vec::new() };
+        d.refresh_patterns();
+        d
+    }
+
+    /// Recomputes the column patterns after `a` or `bv` changed (in place once sized).
+    pub(crate) fn refresh_patterns(&mut self) {
+        let nk = self.a.len();
+        self.a_pat.resize_with(nk, ColPattern::default);
+        self.bv_pat.resize_with(nk, ColPattern::default);
+        for k in 0..nk {
+            self.a_pat[k].refill(&self.a[k]);
+            self.bv_pat[k].refill(&self.bv[k]);
+        }
+    }
+
     pub(crate) fn horizon(&self) -> usize {
         self.a.len()
     }
@@ -212,16 +234,16 @@ impl RiccatiFactor {
                 (&mut self.l[k], &mut self.k[k])
             };
             huu.copy_from(&hess.hvv[k]);
-            gemm_tn_sym(huu, 1.0, bv, &self.pb);
+            gemm_tn_sym_pat(huu, 1.0, bv, &dynamics.bv_pat[k], &self.pb);
             huu.symmetrize();
             hux.copy_from(&hess.hvx[k]);
-            gemm_tn(hux, 1.0, bv, &self.pa);
+            gemm_tn_pat(hux, 1.0, bv, &dynamics.bv_pat[k], &self.pa);
             if k == 0 {
                 break;
             }
             // P_k = H_xx + AᵀPA − Ĥ_vxᵀ Ĥ_vv⁻¹ Ĥ_vx; compute it before K overwrites Ĥ_vx.
             rest.copy_from(&hess.hxx[k]);
-            gemm_tn_sym(rest, 1.0, a, &self.pa);
+            gemm_tn_sym_pat(rest, 1.0, a, &dynamics.a_pat[k], &self.pa);
             cholesky_in_place(&mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
             // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = YᵀY with Y = L⁻¹Ĥ_vx, in the buffer that
             // holds Ĥ_vx.
@@ -271,7 +293,7 @@ impl RiccatiFactor {
             self.s.copy_from_slice(&self.pvec[k + 1]);
             gemv_n(&mut self.s, 1.0, &self.p[k + 1], &dynamics.c[k]);
             self.hu.copy_from_slice(&lin.hv[k]);
-            gemv_t(&mut self.hu, 1.0, bv, &self.s);
+            gemv_t_pat(&mut self.hu, 1.0, bv, &dynamics.bv_pat[k], &self.s);
             if k == 0 {
                 break;
             }
@@ -281,7 +303,7 @@ impl RiccatiFactor {
             forward_subst(&self.l[k], g);
             let pk = &mut self.pvec[k];
             pk.copy_from_slice(&lin.hx[k]);
-            gemv_t(pk, 1.0, a, &self.s);
+            gemv_t_pat(pk, 1.0, a, &dynamics.a_pat[k], &self.s);
             gemv_t(pk, -1.0, &self.k[k], g);
         }
         // Knot 0: ĥ_v0 = h_v + B̄ᵀs + Ĥ_vx x₀, then minimise ½vᵀĤ_vv v + ĥ_v0ᵀv.

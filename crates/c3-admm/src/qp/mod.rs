@@ -55,11 +55,11 @@ impl QpModel {
         let nz = dims.n_z();
         let horizon = problem.horizon();
         let costs = problem.costs();
-        let dynamics = LqDynamics {
-            a: vec![Dm::zeros(n, n); horizon],
-            bv: vec![Dm::zeros(n, m); horizon],
-            c: vec![vec![0.0; n]; horizon],
-        };
+        let dynamics = LqDynamics::new(
+            vec![Dm::zeros(n, n); horizon],
+            vec![Dm::zeros(n, m); horizon],
+            vec![vec![0.0; n]; horizon],
+        );
         let mut base = LqHessian::zeros(n, m, horizon);
         let mut pen = LqHessian::zeros(n, m, horizon);
         let mut r2 = Vec::with_capacity(horizon);
@@ -191,6 +191,7 @@ impl QpModel {
                 self.c[k].copy_from_slice(l.c());
             }
         }
+        self.dynamics.refresh_patterns();
     }
 
     /// Recomputes the target terms 2·Q_k·x^d_k after the problem's target changed.
@@ -297,7 +298,7 @@ mod tests {
             let m = 1 + (trial * 5) % 6;
             let horizon = 1 + (trial * 3) % 12;
             let n_fixed = if trial % 2 == 0 { 0 } else { 1 + trial % m.max(1) }.min(m);
-            let mut dynamics = LqDynamics { a: vec![], bv: vec![], c: vec![] };
+            let (mut dyn_a, mut dyn_bv, mut dyn_c) = (vec![], vec![], vec![]);
             let mut hess = LqHessian::zeros(n, m, horizon);
             let mut lin = LqLinear::zeros(n, m, horizon);
             for k in 0..horizon {
@@ -305,9 +306,21 @@ mod tests {
                 for i in 0..n {
                     *a.at_mut(i, i) += 1.0;
                 }
-                dynamics.a.push(a);
-                dynamics.bv.push(rand_dm(&mut rng, n, m, 0.5));
-                dynamics.c.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
+                let mut bv = rand_dm(&mut rng, n, m, 0.5);
+                if trial % 3 != 0 {
+                    // LCS-like sparsity, so the pattern kernels take their sparse path.
+                    for x in a.data.iter_mut().chain(bv.data.iter_mut()) {
+                        if rng.random_range(0.0..1.0) < 0.7 {
+                            *x = 0.0;
+                        }
+                    }
+                    for i in 0..n {
+                        *a.at_mut(i, i) = 1.0;
+                    }
+                }
+                dyn_a.push(a);
+                dyn_bv.push(bv);
+                dyn_c.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
                 // Stage Hessian with cross terms; PSD in x, definite in v.
                 let h = rand_psd(&mut rng, n + m, (n + m) / 2 + 1, 0.0);
                 let mut h = h;
@@ -321,6 +334,7 @@ mod tests {
                 lin.hv[k] = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
             }
             hess.hn = rand_psd(&mut rng, n, n, 0.1);
+            let dynamics = LqDynamics::new(dyn_a, dyn_bv, dyn_c);
             lin.hn = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let x0: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
             let fixed: Vec<f64> = (0..n_fixed).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -359,11 +373,11 @@ mod tests {
         *a.at_mut(0, 0) = 1.0;
         *a.at_mut(1, 1) = 1.0;
         // v has no cost and no effect: Ĥ_vv = 0.
-        let dynamics = LqDynamics {
-            a: vec![a; horizon],
-            bv: vec![Dm::zeros(n, m); horizon],
-            c: vec![vec![0.0; n]; horizon],
-        };
+        let dynamics = LqDynamics::new(
+            vec![a; horizon],
+            vec![Dm::zeros(n, m); horizon],
+            vec![vec![0.0; n]; horizon],
+        );
         let hess = LqHessian::zeros(n, m, horizon);
         let mut f = RiccatiFactor::new(n, m, horizon, 0);
         assert!(f.factor(&dynamics, &hess).is_err());
