@@ -4,8 +4,8 @@
 //! 5 ADMM iterations, N = 10, exact MIQP projection), and the time against N ∈ {5, 10, 20, 40}.
 //!
 //! Every iteration takes the next of the 10 linearizations (as a re-linearizing controller
-//! does, so factorizations and projections are rebuilt every solve) and solves from the state
-//! it was taken at. Baselines in the same run: the dense-KKT QP step and the big-M B&B
+//! does, so every solve refactors the QP and updates the B&B projectors' data in place) and
+//! solves from the state it was taken at. Baselines in the same run: the dense-KKT QP step and the big-M B&B
 //! projection. `same_lcs` keeps one LCS, which exercises the cached factorizations and the
 //! warm starts across solves.
 //!

@@ -170,10 +170,35 @@ impl ColPattern {
         self.start.push(self.rows.len());
     }
 
+    /// The nonzero rows of column j.
+    #[inline]
+    fn nonzero_rows(&self, j: usize) -> &[usize] {
+        &self.rows[self.start[j]..self.start[j + 1]]
+    }
+
     /// The nonzero rows of column j when it takes the sparse path.
     #[inline]
     fn sparse_col(&self, j: usize) -> Option<&[usize]> {
         self.sparse[j].then(|| &self.rows[self.start[j]..self.start[j + 1]])
+    }
+}
+
+/// [`gemm_nn`] with the pattern of `b` precomputed (its zeros are skipped either way).
+pub(crate) fn gemm_nn_pat(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm, pat: &ColPattern) {
+    debug_assert_eq!(a.cols, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.rows, b.cols));
+    let m = a.rows;
+    for j in 0..b.cols {
+        let cj = &mut c.data[j * m..(j + 1) * m];
+        let bj = b.col(j);
+        for &l in pat.nonzero_rows(j) {
+            let s = alpha * bj[l];
+            if s != 0.0 {
+                for (ci, &ai) in cj.iter_mut().zip(a.col(l)) {
+                    *ci += s * ai;
+                }
+            }
+        }
     }
 }
 

@@ -23,7 +23,7 @@
 //! because x₀ is known, which also lets λ₀ be fixed without changing the factorization.
 
 use crate::dense::{
-    ColPattern, Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn,
+    ColPattern, Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn_pat,
     gemm_tn_pat, gemm_tn_sym, gemm_tn_sym_pat, gemv_n, gemv_t, gemv_t_pat,
 };
 
@@ -225,9 +225,9 @@ impl RiccatiFactor {
                 (&hi[0], &mut lo[k])
             };
             self.pa.fill_zero();
-            gemm_nn(&mut self.pa, 1.0, p_next, a);
+            gemm_nn_pat(&mut self.pa, 1.0, p_next, a, &dynamics.a_pat[k]);
             self.pb.fill_zero();
-            gemm_nn(&mut self.pb, 1.0, p_next, bv);
+            gemm_nn_pat(&mut self.pb, 1.0, p_next, bv, &dynamics.bv_pat[k]);
             let (huu, hux) = if k == 0 {
                 (&mut self.huu0, &mut self.hux0)
             } else {
