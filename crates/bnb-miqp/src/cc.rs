@@ -169,6 +169,10 @@ pub struct CcSolver {
     rows: LdpRows,
     /// `A`, `U` row-major; `b`.
     a: Vec<f64>,
+    /// Nonzero columns of row j of `A`: `a_col[a_start[j]..a_start[j + 1]]` (the C3 rows
+    /// are mostly zeros: `r = A z + b` then costs its nonzeros only).
+    a_start: Vec<usize>,
+    a_col: Vec<usize>,
     u: Vec<f64>,
     b: Vec<f64>,
     tree: PairTree,
@@ -212,7 +216,7 @@ impl CcSolver {
         } else {
             None
         };
-        Ok(Self {
+        let mut solver = Self {
             n,
             m,
             factor,
@@ -228,12 +232,16 @@ impl CcSolver {
             lcp_rows: vec![0; np],
             prev_mode: vec![0; np],
             has_prev: false,
+            a_start: Vec::with_capacity(m + 1),
+            a_col: Vec::with_capacity(m * n),
             solution: CcSolution::empty(n, np),
             row_used: Vec::with_capacity(m),
             norms: vec![0.0; m],
             spare: None,
             settings,
-        })
+        };
+        solver.refresh_pattern();
+        Ok(solver)
     }
 
     /// Replaces the problem data by `problem`, which must have the same dimensions (n
@@ -275,6 +283,7 @@ impl CcSolver {
             }
         }
         self.b.copy_from_slice(&problem.b);
+        self.refresh_pattern();
         let a = &self.a;
         self.rows.refill(
             &self.factor,
@@ -308,6 +317,8 @@ impl CcSolver {
         self.factor.copy_from(&other.factor);
         self.rows.copy_from(&other.rows);
         self.a.copy_from_slice(&other.a);
+        self.a_start.clone_from(&other.a_start);
+        self.a_col.clone_from(&other.a_col);
         self.u.copy_from_slice(&other.u);
         self.b.copy_from_slice(&other.b);
         self.tree.core.set_k(&self.rows.k);
@@ -323,6 +334,19 @@ impl CcSolver {
             }
         }
         Ok(())
+    }
+
+    /// Recomputes the nonzero pattern of the rows of `A` (within the reserved capacity).
+    fn refresh_pattern(&mut self) {
+        let n = self.n;
+        self.a_start.clear();
+        self.a_col.clear();
+        for j in 0..self.m {
+            self.a_start.push(self.a_col.len());
+            let row = &self.a[j * n..(j + 1) * n];
+            self.a_col.extend(row.iter().enumerate().filter(|(_, v)| **v != 0.0).map(|(c, _)| c));
+        }
+        self.a_start.push(self.a_col.len());
     }
 
     fn check_same_dims(&self, problem: &CcProblem) -> Result<(), BnbError> {
@@ -408,8 +432,10 @@ impl CcSolver {
         check_len("z", z, self.n)?;
         let (n, m) = (self.n, self.m);
         for j in 0..m {
-            let r: f64 = self.a[j * n..(j + 1) * n].iter().zip(z).map(|(a, v)| a * v).sum::<f64>()
-                + self.b[j];
+            // Only the nonzeros: skipping exact zeros leaves every nonzero r unchanged.
+            let row = &self.a[j * n..(j + 1) * n];
+            let cols = &self.a_col[self.a_start[j]..self.a_start[j + 1]];
+            let r: f64 = cols.iter().map(|&c| row[c] * z[c]).sum::<f64>() + self.b[j];
             self.d[j] = -self.rows.scale[j] * r;
         }
         let tree = &mut self.tree;
@@ -472,11 +498,17 @@ impl CcSolver {
         if tree.inc_f.is_finite() {
             self.rows.primal(&tree.inc_w, &tree.inc_mu, &mut self.y);
             self.factor.solve_lt(&mut self.y);
+            let diagonal = self.factor.is_diagonal();
             let mut obj = 0.0;
             for r in 0..n {
                 sol.v[r] = z[r] + self.y[r];
-                let ur: f64 =
-                    self.u[r * n..(r + 1) * n].iter().zip(&self.y).map(|(a, b)| a * b).sum();
+                let urow = &self.u[r * n..(r + 1) * n];
+                // A diagonal U: (U y)_r is its one nonzero term, exactly as the full sum.
+                let ur: f64 = if diagonal {
+                    urow[r] * self.y[r]
+                } else {
+                    urow.iter().zip(&self.y).map(|(a, b)| a * b).sum()
+                };
                 obj += self.y[r] * ur;
             }
             sol.objective = obj;

@@ -96,6 +96,11 @@ impl Factor {
         self.n
     }
 
+    /// Whether the factored matrix is diagonal.
+    pub(crate) fn is_diagonal(&self) -> bool {
+        self.diagonal
+    }
+
     /// `self ← other`, reusing the buffers of `self`.
     pub(crate) fn copy_from(&mut self, other: &Factor) {
         self.n = other.n;
