@@ -29,6 +29,7 @@ impl Dm {
     }
 
     /// The sub-block `rows r0..r0+nr`, `cols c0..c0+nc` of `m`.
+    #[cfg(test)]
     pub(crate) fn block_of(m: &Dm, r0: usize, c0: usize, nr: usize, nc: usize) -> Self {
         let mut out = Self::zeros(nr, nc);
         for j in 0..nc {
@@ -37,6 +38,25 @@ impl Dm {
             }
         }
         out
+    }
+
+    /// `self ← m` (same shape), without allocating.
+    pub(crate) fn assign_mat(&mut self, m: &Mat<f64>) {
+        debug_assert_eq!((self.rows, self.cols), (m.nrows(), m.ncols()));
+        for j in 0..self.cols {
+            for i in 0..self.rows {
+                self.data[j * self.rows + i] = m[(i, j)];
+            }
+        }
+    }
+
+    /// `self ←` the block of `m` at rows `r0..`, cols `c0..` of `self`'s shape.
+    pub(crate) fn assign_block(&mut self, m: &Dm, r0: usize, c0: usize) {
+        for j in 0..self.cols {
+            for i in 0..self.rows {
+                self.data[j * self.rows + i] = m.at(r0 + i, c0 + j);
+            }
+        }
     }
 
     #[inline]
@@ -118,6 +138,127 @@ fn sparse_pattern(col: &[f64], idx: &mut [usize; 64]) -> Option<usize> {
         }
     }
     (2 * k < col.len()).then_some(k)
+}
+
+/// The nonzero rows of each column of a matrix, found once for a matrix that is used in
+/// many products (the LCS blocks A_k, B̄_k in every Riccati factorization), with the same
+/// sparse-or-dense decision per column as the `gemm_tn`-family kernels make per call, so
+/// the `_pat` kernels give bit-identical results.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct ColPattern {
+    /// Column j's rows are `rows[start[j]..start[j + 1]]`.
+    start: Vec<usize>,
+    rows: Vec<usize>,
+    /// Whether column j takes the sparse path.
+    sparse: Vec<bool>,
+}
+
+impl ColPattern {
+    /// Recomputes the pattern of `m` in place.
+    pub(crate) fn refill(&mut self, m: &Dm) {
+        self.start.clear();
+        self.rows.clear();
+        self.sparse.clear();
+        for j in 0..m.cols {
+            let col = m.col(j);
+            self.start.push(self.rows.len());
+            let k0 = self.rows.len();
+            self.rows.extend(col.iter().enumerate().filter(|(_, v)| **v != 0.0).map(|(r, _)| r));
+            let k = self.rows.len() - k0;
+            self.sparse.push(col.len() <= 64 && 2 * k < col.len());
+        }
+        self.start.push(self.rows.len());
+    }
+
+    /// The nonzero rows of column j.
+    #[inline]
+    fn nonzero_rows(&self, j: usize) -> &[usize] {
+        &self.rows[self.start[j]..self.start[j + 1]]
+    }
+
+    /// The nonzero rows of column j when it takes the sparse path.
+    #[inline]
+    fn sparse_col(&self, j: usize) -> Option<&[usize]> {
+        self.sparse[j].then(|| &self.rows[self.start[j]..self.start[j + 1]])
+    }
+}
+
+/// [`gemm_nn`] with the pattern of `b` precomputed (its zeros are skipped either way).
+pub(crate) fn gemm_nn_pat(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm, pat: &ColPattern) {
+    debug_assert_eq!(a.cols, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.rows, b.cols));
+    let m = a.rows;
+    for j in 0..b.cols {
+        let cj = &mut c.data[j * m..(j + 1) * m];
+        let bj = b.col(j);
+        for &l in pat.nonzero_rows(j) {
+            let s = alpha * bj[l];
+            if s != 0.0 {
+                for (ci, &ai) in cj.iter_mut().zip(a.col(l)) {
+                    *ci += s * ai;
+                }
+            }
+        }
+    }
+}
+
+/// [`gemm_tn`] with the pattern of `a` precomputed.
+pub(crate) fn gemm_tn_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
+    debug_assert_eq!(a.rows, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.cols, b.cols));
+    for i in 0..a.cols {
+        let ai = a.col(i);
+        match pat.sparse_col(i) {
+            Some(idx) => {
+                for j in 0..b.cols {
+                    let bj = b.col(j);
+                    let s: f64 = idx.iter().map(|&r| ai[r] * bj[r]).sum();
+                    *c.at_mut(i, j) += alpha * s;
+                }
+            }
+            None => {
+                for j in 0..b.cols {
+                    let s: f64 = ai.iter().zip(b.col(j)).map(|(x, y)| x * y).sum();
+                    *c.at_mut(i, j) += alpha * s;
+                }
+            }
+        }
+    }
+}
+
+/// [`gemm_tn_sym`] with the pattern of `a` precomputed.
+pub(crate) fn gemm_tn_sym_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
+    debug_assert_eq!(a.rows, b.rows);
+    debug_assert_eq!((c.rows, c.cols), (a.cols, b.cols));
+    let n = a.cols;
+    for i in 0..n {
+        let ai = a.col(i);
+        let pattern = pat.sparse_col(i);
+        for j in 0..=i {
+            let bj = b.col(j);
+            let s: f64 = match pattern {
+                Some(idx) => idx.iter().map(|&r| ai[r] * bj[r]).sum(),
+                None => ai.iter().zip(bj).map(|(x, y)| x * y).sum(),
+            };
+            *c.at_mut(i, j) += alpha * s;
+            if i != j {
+                *c.at_mut(j, i) += alpha * s;
+            }
+        }
+    }
+}
+
+/// [`gemv_t`] with the pattern of `a` precomputed.
+pub(crate) fn gemv_t_pat(y: &mut [f64], alpha: f64, a: &Dm, pat: &ColPattern, x: &[f64]) {
+    debug_assert_eq!((a.cols, a.rows), (y.len(), x.len()));
+    for (i, yi) in y.iter_mut().enumerate() {
+        let ai = a.col(i);
+        let s: f64 = match pat.sparse_col(i) {
+            Some(idx) => idx.iter().map(|&r| ai[r] * x[r]).sum(),
+            None => ai.iter().zip(x).map(|(p, q)| p * q).sum(),
+        };
+        *yi += alpha * s;
+    }
 }
 
 /// `c ← c + α aᵀ b`.

@@ -23,19 +23,41 @@
 //! because x₀ is known, which also lets λ₀ be fixed without changing the factorization.
 
 use crate::dense::{
-    Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn, gemm_tn,
-    gemm_tn_sym, gemv_n, gemv_t,
+    ColPattern, Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn_pat,
+    gemm_tn_pat, gemm_tn_sym, gemm_tn_sym_pat, gemv_n, gemv_t, gemv_t_pat,
 };
 
 /// Dynamics `x_{k+1} = A_k x_k + B̄_k v_k + c_k` for k = 0..N−1.
+///
+/// The column patterns of A_k and B̄_k (mostly zeros for an LCS) are kept next to them:
+/// whoever changes `a` or `bv` calls [`refresh_patterns`](Self::refresh_patterns).
 #[derive(Debug, Clone)]
 pub(crate) struct LqDynamics {
     pub(crate) a: Vec<Dm>,
     pub(crate) bv: Vec<Dm>,
     pub(crate) c: Vec<Vec<f64>>,
+    a_pat: Vec<ColPattern>,
+    bv_pat: Vec<ColPattern>,
 }
 
 impl LqDynamics {
+    pub(crate) fn new(a: Vec<Dm>, bv: Vec<Dm>, c: Vec<Vec<f64>>) -> Self {
+        let mut d = Self { a, bv, c, a_pat: Vec::new(), bv_pat: Vec::new() };
+        d.refresh_patterns();
+        d
+    }
+
+    /// Recomputes the column patterns after `a` or `bv` changed (in place once sized).
+    pub(crate) fn refresh_patterns(&mut self) {
+        let nk = self.a.len();
+        self.a_pat.resize_with(nk, ColPattern::default);
+        self.bv_pat.resize_with(nk, ColPattern::default);
+        for k in 0..nk {
+            self.a_pat[k].refill(&self.a[k]);
+            self.bv_pat[k].refill(&self.bv[k]);
+        }
+    }
+
     pub(crate) fn horizon(&self) -> usize {
         self.a.len()
     }
@@ -132,7 +154,9 @@ pub(crate) struct RiccatiFactor {
     n_fixed: usize,
     /// P_k for k = 1..N at index k (index 0 unused).
     p: Vec<Dm>,
-    /// Feedback K_k (m × n), k ≥ 1.
+    /// Y_k = L_k⁻¹Ĥ_vx (m × n), k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never formed
+    /// (the passes apply L_k⁻ᵀ to vectors instead, which saves a triangular solve with n
+    /// right-hand sides per knot and factorization).
     k: Vec<Dm>,
     /// Cholesky factors of Ĥ_vv at k ≥ 1 (index 0: the full Ĥ_vv at knot 0).
     l: Vec<Dm>,
@@ -148,6 +172,7 @@ pub(crate) struct RiccatiFactor {
     pb: Dm,
     // Linear-pass scratch.
     pvec: Vec<Vec<f64>>,
+    /// g_k = L_k⁻¹ĥ_v (the feedforward is k_k = −L_k⁻ᵀg_k).
     kff: Vec<Vec<f64>>,
     s: Vec<f64>,
     hu: Vec<f64>,
@@ -200,36 +225,32 @@ impl RiccatiFactor {
                 (&hi[0], &mut lo[k])
             };
             self.pa.fill_zero();
-            gemm_nn(&mut self.pa, 1.0, p_next, a);
+            gemm_nn_pat(&mut self.pa, 1.0, p_next, a, &dynamics.a_pat[k]);
             self.pb.fill_zero();
-            gemm_nn(&mut self.pb, 1.0, p_next, bv);
+            gemm_nn_pat(&mut self.pb, 1.0, p_next, bv, &dynamics.bv_pat[k]);
             let (huu, hux) = if k == 0 {
                 (&mut self.huu0, &mut self.hux0)
             } else {
                 (&mut self.l[k], &mut self.k[k])
             };
             huu.copy_from(&hess.hvv[k]);
-            gemm_tn_sym(huu, 1.0, bv, &self.pb);
+            gemm_tn_sym_pat(huu, 1.0, bv, &dynamics.bv_pat[k], &self.pb);
             huu.symmetrize();
             hux.copy_from(&hess.hvx[k]);
-            gemm_tn(hux, 1.0, bv, &self.pa);
+            gemm_tn_pat(hux, 1.0, bv, &dynamics.bv_pat[k], &self.pa);
             if k == 0 {
                 break;
             }
             // P_k = H_xx + AᵀPA − Ĥ_vxᵀ Ĥ_vv⁻¹ Ĥ_vx; compute it before K overwrites Ĥ_vx.
             rest.copy_from(&hess.hxx[k]);
-            gemm_tn_sym(rest, 1.0, a, &self.pa);
+            gemm_tn_sym_pat(rest, 1.0, a, &dynamics.a_pat[k], &self.pa);
             cholesky_in_place(&mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
-            // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = (L⁻¹Ĥ_vx)ᵀ(L⁻¹Ĥ_vx), and K = −L⁻ᵀ(L⁻¹Ĥ_vx),
-            // all in the K buffer that holds Ĥ_vx.
+            // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = YᵀY with Y = L⁻¹Ĥ_vx, in the buffer that
+            // holds Ĥ_vx.
             let kk = &mut self.k[k];
             forward_subst_mat(&self.l[k], kk);
             gemm_tn_sym(rest, -1.0, kk, kk);
             rest.symmetrize();
-            backward_subst_mat(&self.l[k], kk);
-            for x in &mut kk.data {
-                *x = -*x;
-            }
         }
         self.l[0].copy_from(&self.huu0);
         self.full_ok = cholesky_in_place(&mut self.l[0]).is_ok();
@@ -272,18 +293,18 @@ impl RiccatiFactor {
             self.s.copy_from_slice(&self.pvec[k + 1]);
             gemv_n(&mut self.s, 1.0, &self.p[k + 1], &dynamics.c[k]);
             self.hu.copy_from_slice(&lin.hv[k]);
-            gemv_t(&mut self.hu, 1.0, bv, &self.s);
+            gemv_t_pat(&mut self.hu, 1.0, bv, &dynamics.bv_pat[k], &self.s);
             if k == 0 {
                 break;
             }
-            let kff = &mut self.kff[k];
-            kff.copy_from_slice(&self.hu);
-            cholesky_solve(&self.l[k], kff);
-            kff.iter_mut().for_each(|x| *x = -*x);
+            // g = L⁻¹ĥ_v: k_k = −L⁻ᵀg and Kᵀĥ_v = −Yᵀg.
+            let g = &mut self.kff[k];
+            g.copy_from_slice(&self.hu);
+            forward_subst(&self.l[k], g);
             let pk = &mut self.pvec[k];
             pk.copy_from_slice(&lin.hx[k]);
-            gemv_t(pk, 1.0, a, &self.s);
-            gemv_t(pk, 1.0, &self.k[k], &self.hu);
+            gemv_t_pat(pk, 1.0, a, &dynamics.a_pat[k], &self.s);
+            gemv_t(pk, -1.0, &self.k[k], g);
         }
         // Knot 0: ĥ_v0 = h_v + B̄ᵀs + Ĥ_vx x₀, then minimise ½vᵀĤ_vv v + ĥ_v0ᵀv.
         gemv_n(&mut self.hu, 1.0, &self.hux0, x0);
@@ -315,9 +336,12 @@ impl RiccatiFactor {
             let (xk, rest) = out.x.split_at_mut((k + 1) * n);
             let xk = &xk[k * n..];
             if k > 0 {
+                // v_k = k_k + K_k x_k = −L⁻ᵀ(g_k + Y_k x_k).
                 let vk = &mut out.v[k * m..(k + 1) * m];
                 vk.copy_from_slice(&self.kff[k]);
                 gemv_n(vk, 1.0, &self.k[k], xk);
+                backward_subst(&self.l[k], vk);
+                vk.iter_mut().for_each(|x| *x = -*x);
             }
             let xn = &mut rest[..n];
             xn.copy_from_slice(&dynamics.c[k]);
@@ -333,13 +357,5 @@ fn forward_subst_mat(l: &Dm, b: &mut Dm) {
     let n = l.rows;
     for j in 0..b.cols {
         forward_subst(l, &mut b.data[j * n..(j + 1) * n]);
-    }
-}
-
-/// `B ← L⁻ᵀ B` for a lower-triangular `L`.
-fn backward_subst_mat(l: &Dm, b: &mut Dm) {
-    let n = l.rows;
-    for j in 0..b.cols {
-        backward_subst(l, &mut b.data[j * n..(j + 1) * n]);
     }
 }
