@@ -1,7 +1,11 @@
 //! Regenerates the success table of `docs/scenarios.md`: every scenario × every projection
 //! method of `c3-admm`, pivoting over 10 noise seeds with both friction settings.
 //!
-//! `cargo run -p c3-scenarios --release --example scenario_table -- [SEEDS] [--write docs/scenarios.md] [--pivoting-skip METHODS]`
+//! `cargo run -p c3-scenarios --release --example scenario_table -- [SEEDS] [--write docs/scenarios.md] [--pivoting-skip METHODS] [--seeds-for METHOD=K,...]`
+//!
+//! `--seeds-for` runs the named methods' pivoting rows over seeds 0..K instead of 0..SEEDS
+//! (the SDP projections cost 10–100 ms each, 50 per MPC solve, so their rows use fewer seeds);
+//! each row's success column shows its own denominator.
 //!
 //! Without `--write` it prints the Markdown; with it, it replaces the text between the
 //! `<!-- scenario-table:begin -->` and `<!-- scenario-table:end -->` markers of that file.
@@ -35,11 +39,13 @@ fn pivoting_rows(
     params: PivotingParams,
     seeds: u64,
     skip: &[ProjectionMethod],
+    seeds_for: &[(ProjectionMethod, u64)],
     out: &mut String,
 ) {
     out.push_str(&format!(
-        "\n**Pivoting, {label}** — σ = 0.1, 7000 plant steps, seeds 0–{}:\n\n",
-        seeds - 1
+        "\n**Pivoting, {label}** — σ = 0.1, 7000 plant steps, seeds 0–{}{}:\n\n",
+        seeds - 1,
+        if seeds_for.is_empty() { "" } else { " (fewer for the rows whose success column says so)" }
     ));
     out.push_str("| method | success | mean (y − √2) per run: min / median / max | mean \\|θ − π/4\\|: median / max | max \\|x\\| over the last 1 s: median | median solve time (ms) | failed solves |\n");
     out.push_str("|---|---|---|---|---|---|---|\n");
@@ -53,6 +59,8 @@ fn pivoting_rows(
             out.push_str(&format!("| {name} | not run (`--pivoting-skip`) | | | | | |\n"));
             continue;
         }
+        let seeds = seeds_for.iter().find(|(m, _)| *m == method && !reset).map_or(seeds, |p| p.1);
+        let t0 = std::time::Instant::now();
         let runs: Vec<Result<RunSummary, String>> = (0..seeds)
             .into_par_iter()
             .map(|seed| {
@@ -66,6 +74,7 @@ fn pivoting_rows(
                 run_one(&cfg, method)
             })
             .collect();
+        eprintln!("pivoting {label}: {name} over {seeds} seeds in {:.0} s", t0.elapsed().as_secs_f64());
         let ok: Vec<&RunSummary> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
         let wins = ok.iter().filter(|s| s.success).count();
         let mut dy: Vec<f64> = ok.iter().map(|s| s.errors.mean[2]).collect();
@@ -106,7 +115,15 @@ fn deterministic_rows(kind: ScenarioKind, out: &mut String) {
         cfg.run.steps
     ));
     out.push_str("| method | success | final state | checks | median solve time (ms) | failed solves |\n|---|---|---|---|---|---|\n");
-    let rows: Vec<_> = ProjectionMethod::ALL.par_iter().map(|&m| (m, run_one(&cfg, m))).collect();
+    let rows: Vec<_> = ProjectionMethod::ALL
+        .par_iter()
+        .map(|&m| {
+            let t0 = std::time::Instant::now();
+            let r = run_one(&cfg, m);
+            eprintln!("{kind:?}: {} in {:.0} s", m.name(), t0.elapsed().as_secs_f64());
+            (m, r)
+        })
+        .collect();
     for (m, r) in rows {
         match r {
             Ok(s) => {
@@ -146,12 +163,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<_, _>>()?,
         None => Vec::new(),
     };
+    let seeds_for: Vec<(ProjectionMethod, u64)> =
+        match args.iter().position(|a| a == "--seeds-for") {
+            Some(i) => args
+                .get(i + 1)
+                .ok_or("--seeds-for needs METHOD=K[,METHOD=K...]")?
+                .split(',')
+                .map(|item| -> Result<(ProjectionMethod, u64), Box<dyn std::error::Error>> {
+                    let (m, k) = item.split_once('=').ok_or("--seeds-for items are METHOD=K")?;
+                    Ok((parse_method(m)?, k.parse()?))
+                })
+                .collect::<Result<_, _>>()?,
+            None => Vec::new(),
+        };
     let mut table = String::new();
     pivoting_rows(
         "the report's friction (μ1 = μ2 = 0.1, μ3 = 1; the default)",
         PivotingParams::default(),
         seeds,
         &skip,
+        &seeds_for,
         &mut table,
     );
     pivoting_rows(
@@ -159,6 +190,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         PivotingParams::reference_code(),
         seeds,
         &skip,
+        &seeds_for,
         &mut table,
     );
     deterministic_rows(ScenarioKind::FingerGaiting, &mut table);
