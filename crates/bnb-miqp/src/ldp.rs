@@ -163,6 +163,12 @@ impl LdpCore {
         (&self.w[..n], &self.mu[..n])
     }
 
+    /// Solves `K_WW x = r` in place with the working set's factor (r in factor order, length
+    /// |W|).
+    pub(crate) fn solve_working(&self, r: &mut [f64]) {
+        self.ldl.solve_in_place(r);
+    }
+
     pub(crate) fn is_fixed(&self, j: usize) -> bool {
         self.fixed[j]
     }

@@ -85,6 +85,10 @@ pub struct DenseQp {
     d: Vec<f64>,
     y: Vec<f64>,
     warm: Vec<usize>,
+    /// Refinement scratch: residuals and multiplier corrections in factor order.
+    refine_r: Vec<f64>,
+    /// Refinement scratch: the primal correction.
+    refine_x: Vec<f64>,
     solution: QpSolution,
 }
 
@@ -133,6 +137,8 @@ impl DenseQp {
             d: vec![0.0; m],
             y: vec![0.0; n],
             warm: Vec::with_capacity(m),
+            refine_r: vec![0.0; m.min(n).max(1)],
+            refine_x: vec![0.0; n],
             solution: QpSolution {
                 status: QpStatus::IterationLimit,
                 x: vec![f64::NAN; n],
@@ -230,7 +236,35 @@ impl DenseQp {
                 for i in 0..self.n {
                     sol.x[i] = self.x0[i] + self.y[i];
                 }
-                for (&j, &m) in w.iter().zip(mu) {
+                // One step of iterative refinement on the active rows, with residuals from
+                // the original A and b: the least-distance form measures them relative to
+                // x₀ = −P⁻¹q, so a large x₀ and a nearly dependent working set (a vertex
+                // with large multipliers) leave them at ‖x₀‖·cond·ε, far above what the
+                // conditioning of the active rows alone allows. K_WW Δμ = r_W, x += L⁻ᵀ M̂_Wᵀ Δμ.
+                let n = self.n;
+                let nw = w.len();
+                let (mut rmax, mut xmax) = (0.0f64, 0.0f64);
+                for (p, &j) in w.iter().enumerate() {
+                    let a = &self.a[j * n..(j + 1) * n];
+                    let ax: f64 = a.iter().zip(&sol.x).map(|(u, v)| u * v).sum();
+                    let r = self.b[j] - ax;
+                    rmax = rmax.max(r.abs());
+                    self.refine_r[p] = self.rows.scale[j] * r;
+                }
+                sol.x.iter().for_each(|v| xmax = xmax.max(v.abs()));
+                let refine = nw > 0 && rmax > 4.0 * f64::EPSILON * (1.0 + xmax);
+                if refine {
+                    self.core.solve_working(&mut self.refine_r[..nw]);
+                    self.rows.primal(w, &self.refine_r[..nw], &mut self.refine_x);
+                    self.factor.solve_lt(&mut self.refine_x);
+                    for (x, dx) in sol.x.iter_mut().zip(&self.refine_x) {
+                        *x += dx;
+                    }
+                }
+                for (p, (&j, &m)) in w.iter().zip(mu).enumerate() {
+                    let m = if refine { m + self.refine_r[p] } else { m };
+                    // A refined multiplier of an inequality row may cross zero by rounding only.
+                    let m = if j < self.mi { m.max(0.0) } else { m };
                     let y = m * self.rows.scale[j];
                     if j < self.mi {
                         sol.y_ineq[j] = y;
