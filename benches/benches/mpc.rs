@@ -42,6 +42,17 @@ fn diag(v: &[f64]) -> Mat<f64> {
 }
 
 fn solver(first: &Lcs, horizon: usize, projection: ProjectionMethod, qp: QpMethod) -> C3Solver {
+    solver_threads(first, horizon, projection, qp, 1)
+}
+
+/// `threads > 1` projects the knots on a rayon pool of that size (results are identical).
+fn solver_threads(
+    first: &Lcs,
+    horizon: usize,
+    projection: ProjectionMethod,
+    qp: QpMethod,
+    threads: usize,
+) -> C3Solver {
     let q = diag(&[100.0, 11.0, 100.0, 9.0, 100.0, 11.0, 50.0, 1.0, 50.0, 1.0]);
     let costs = C3Costs::uniform(q.clone(), diag(&[0.01; 4]), q, horizon, 1.0).unwrap();
     let target =
@@ -56,6 +67,7 @@ fn solver(first: &Lcs, horizon: usize, projection: ProjectionMethod, qp: QpMetho
         scale_lcs: false,
         projection,
         qp,
+        threads,
         ..C3Options::default()
     };
     C3Solver::new(problem, options).unwrap()
@@ -92,6 +104,9 @@ fn bench_pivot(c: &mut Criterion) {
     for (name, method, qp) in cases {
         relinearized(&mut g, name, &pts, solver(&pts[0].lcs, 10, method, qp));
     }
+    // Both cores of the machine: the ten knot projections of a round split over two threads.
+    let s2 = solver_threads(&pts[0].lcs, 10, ProjectionMethod::Miqp, QpMethod::Riccati, 2);
+    relinearized(&mut g, "miqp_riccati_2_threads", &pts, s2);
     let mut s = solver(&pts[0].lcs, 10, ProjectionMethod::Miqp, QpMethod::Riccati);
     report("miqp_same_lcs", &mut s, &pts, false);
     let mut i = 0;
