@@ -9,7 +9,7 @@
 //!
 //! Without `--write` it prints the Markdown; with it, it replaces the text between the
 //! `<!-- scenario-table:begin -->` and `<!-- scenario-table:end -->` markers of that file.
-#![allow(clippy::print_stdout)]
+#![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use c3_admm::{DeltaCarry, ProjectionMethod};
 use c3_scenarios::config::{ModelParams, ScenarioConfig, ScenarioKind};
@@ -45,7 +45,11 @@ fn pivoting_rows(
     out.push_str(&format!(
         "\n**Pivoting, {label}** — σ = 0.1, 7000 plant steps, seeds 0–{}{}:\n\n",
         seeds - 1,
-        if seeds_for.is_empty() { "" } else { " (fewer for the rows whose success column says so)" }
+        if seeds_for.is_empty() {
+            ""
+        } else {
+            " (fewer for the rows whose success column says so)"
+        }
     ));
     out.push_str("| method | success | mean (y − √2) per run: min / median / max | mean \\|θ − π/4\\|: median / max | max \\|x\\| over the last 1 s: median | median solve time (ms) | failed solves |\n");
     out.push_str("|---|---|---|---|---|---|---|\n");
@@ -74,7 +78,10 @@ fn pivoting_rows(
                 run_one(&cfg, method)
             })
             .collect();
-        eprintln!("pivoting {label}: {name} over {seeds} seeds in {:.0} s", t0.elapsed().as_secs_f64());
+        eprintln!(
+            "pivoting {label}: {name} over {seeds} seeds in {:.0} s",
+            t0.elapsed().as_secs_f64()
+        );
         let ok: Vec<&RunSummary> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
         let wins = ok.iter().filter(|s| s.success).count();
         let mut dy: Vec<f64> = ok.iter().map(|s| s.errors.mean[2]).collect();
@@ -163,19 +170,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<_, _>>()?,
         None => Vec::new(),
     };
-    let seeds_for: Vec<(ProjectionMethod, u64)> =
-        match args.iter().position(|a| a == "--seeds-for") {
-            Some(i) => args
-                .get(i + 1)
-                .ok_or("--seeds-for needs METHOD=K[,METHOD=K...]")?
-                .split(',')
-                .map(|item| -> Result<(ProjectionMethod, u64), Box<dyn std::error::Error>> {
-                    let (m, k) = item.split_once('=').ok_or("--seeds-for items are METHOD=K")?;
-                    Ok((parse_method(m)?, k.parse()?))
-                })
-                .collect::<Result<_, _>>()?,
-            None => Vec::new(),
-        };
+    let seeds_for: Vec<(ProjectionMethod, u64)> = match args.iter().position(|a| a == "--seeds-for")
+    {
+        Some(i) => args
+            .get(i + 1)
+            .ok_or("--seeds-for needs METHOD=K[,METHOD=K...]")?
+            .split(',')
+            .map(|item| -> Result<(ProjectionMethod, u64), Box<dyn std::error::Error>> {
+                let (m, k) = item.split_once('=').ok_or("--seeds-for items are METHOD=K")?;
+                Ok((parse_method(m)?, k.parse()?))
+            })
+            .collect::<Result<_, _>>()?,
+        None => Vec::new(),
+    };
     let mut table = String::new();
     pivoting_rows(
         "the report's friction (μ1 = μ2 = 0.1, μ3 = 1; the default)",
