@@ -3,34 +3,19 @@
 //! exceeds the exact optimum of the branch and bound, on the public pivoting projections and
 //! on seeded random ones; δ̂ stays complementary.
 
-use bnb_miqp::{CcProblem, CcSolver};
+mod support;
+
 use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings, TightOptions};
-use c3_admm::{BnbSettings, ProjectionProblem};
-use faer::Mat;
+use c3_admm::ProjectionProblem;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 fn load_pivoting() -> Vec<(ProjectionProblem, f64)> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/pivot_projections_public.json");
-    let text = std::fs::read_to_string(path).expect("public data");
-    let values: Vec<serde_json::Value> = serde_json::from_str(&text).expect("json");
-    values
-        .into_iter()
-        .map(|v| {
-            let opt = v["exact_objective"].as_f64().expect("exact_objective");
-            (serde_json::from_value(v).expect("projection problem"), opt)
-        })
-        .collect()
+    support::load_projections("pivot_projections_public.json")
 }
 
 fn exact(p: &ProjectionProblem) -> f64 {
-    let s = p.setup();
-    let (a, b, pairs) = s.complementarity_rows();
-    let nz = s.dims.n_z();
-    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
-    let mut solver =
-        CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default()).expect("B&B setup");
-    solver.solve(p.z()).expect("B&B").objective
+    support::exact_optimum(p)
 }
 
 fn settings(order2: bool, max_clique: usize) -> SdpSettings {

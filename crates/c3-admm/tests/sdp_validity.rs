@@ -2,6 +2,8 @@
 //! exceeds the exact optimum (branch and bound, and the enumeration recorded with the public
 //! data), on all public pivoting and finger-gaiting projections and on random ones.
 
+mod support;
+
 use bnb_miqp::{CcProblem, CcSolver};
 use c3_admm::projection::sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind};
 use c3_admm::{BnbSettings, Projection, ProjectionMethod, ProjectionProblem, ProjectionStatus};
@@ -12,27 +14,11 @@ const KINDS: [SdpRelaxationKind; 3] =
     [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp, SdpRelaxationKind::Tight];
 
 fn load(file: &str) -> Vec<(ProjectionProblem, f64)> {
-    let path = format!("{}/../../data/{file}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(path).expect("public data");
-    let values: Vec<serde_json::Value> = serde_json::from_str(&text).expect("json");
-    values
-        .into_iter()
-        .map(|v| {
-            let recorded = v["exact_objective"].as_f64().expect("exact_objective");
-            (serde_json::from_value(v).expect("projection problem"), recorded)
-        })
-        .collect()
+    support::load_projections(file)
 }
 
 fn exact(p: &ProjectionProblem) -> f64 {
-    let s = p.setup();
-    let (a, b, pairs) = s.complementarity_rows();
-    let nz = s.dims.n_z();
-    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
-    let mut solver =
-        CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default()).expect("B&B setup");
-    let sol = solver.solve(p.z()).expect("B&B");
-    sol.objective
+    support::exact_optimum(p)
 }
 
 /// The properties the issue asks for, for one problem and one kind.

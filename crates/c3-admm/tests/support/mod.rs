@@ -2,7 +2,10 @@
 //! linearizations shipped in `data/`.
 #![allow(dead_code, unreachable_pub)]
 
-use c3_admm::{BlockWeights, C3Costs, C3Options, C3Problem, Weight};
+use bnb_miqp::{CcProblem, CcSolver};
+use c3_admm::{
+    BlockWeights, BnbSettings, C3Costs, C3Options, C3Problem, ProjectionProblem, Weight,
+};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use lcs_model::{Lcs, LcsData};
@@ -211,4 +214,29 @@ pub fn finger_options() -> C3Options {
         scale_lcs: false,
         ..C3Options::default()
     }
+}
+
+/// The projection problems of `data/<file>` with their recorded exact optima.
+pub fn load_projections(file: &str) -> Vec<(ProjectionProblem, f64)> {
+    let path = format!("{}/../../data/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).expect("public data");
+    let values: Vec<serde_json::Value> = serde_json::from_str(&text).expect("json");
+    values
+        .into_iter()
+        .map(|v| {
+            let recorded = v["exact_objective"].as_f64().expect("exact_objective");
+            (serde_json::from_value(v).expect("projection problem"), recorded)
+        })
+        .collect()
+}
+
+/// The exact projection optimum by bnb-miqp's complementarity branch and bound.
+pub fn exact_optimum(p: &ProjectionProblem) -> f64 {
+    let s = p.setup();
+    let (a, b, pairs) = s.complementarity_rows();
+    let nz = s.dims.n_z();
+    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
+    let mut solver =
+        CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default()).expect("B&B setup");
+    solver.solve(p.z()).expect("B&B").objective
 }
