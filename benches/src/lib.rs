@@ -2,7 +2,6 @@
 
 use bnb_miqp::CcProblem;
 use c3_admm::{ProjectionProblem, ProjectionSetup};
-use faer::Mat;
 
 /// The public pivoting projections (`data/pivot_projections_public.json`, 60 knots of a
 /// recorded pivoting run with their exact optima).
@@ -26,9 +25,7 @@ pub fn load_projections(path: &str) -> Result<Vec<ProjectionProblem>, String> {
 /// The exact-projection form of a knot for `bnb-miqp`: v = δ = (x, λ, u), rows λ ≥ 0 and
 /// E x + F λ + H u + c ≥ 0, pairs (i, n_λ + i), weight the (x, λ, u) block of U.
 pub fn cc_problem(setup: &ProjectionSetup) -> CcProblem {
-    let (a, b, pairs) = setup.complementarity_rows();
-    let nz = setup.dims.n_z();
-    CcProblem { u: Mat::from_fn(nz, nz, |i, j| setup.u[(i, j)]), a, b, pairs }
+    setup.cc_problem()
 }
 
 #[cfg(test)]

@@ -5,22 +5,8 @@
 
 mod support;
 
-use bnb_miqp::{BnbError, BnbSettings, BnbStatus, CcProblem, CcSolver};
-use support::{enumerate_cc, normal, random_instance, random_weight, rel_diff, rng};
-
-/// Re-linearization: only the w rows (E, F, H, c) move.
-fn perturbed(p: &CcProblem, r: &mut rand::rngs::StdRng, nl: usize, eps: f64) -> CcProblem {
-    let mut q = p.clone();
-    for i in nl..2 * nl {
-        for j in 0..q.a.ncols() {
-            if q.a[(i, j)] != 0.0 {
-                q.a[(i, j)] *= 1.0 + eps * normal(r);
-            }
-        }
-        q.b[i] += eps * normal(r);
-    }
-    q
-}
+use bnb_miqp::{BnbError, BnbSettings, BnbStatus, CcSolver};
+use support::{enumerate_cc, normal, perturbed, random_instance, random_weight, rel_diff, rng};
 
 #[test]
 fn in_place_update_matches_a_fresh_solver_on_changing_problems() {

@@ -7,26 +7,12 @@
 
 mod support;
 
-use bnb_miqp::{BnbError, BnbSettings, BnbStatus, CcProblem, CcSolver, PairSide};
-use support::{enumerate_cc, normal, random_instance, rel_diff, rng};
+use bnb_miqp::{BnbError, BnbSettings, BnbStatus, CcSolver, PairSide};
+use support::{enumerate_cc, normal, perturbed, random_instance, rel_diff, rng};
 
 /// The B&B settings C3 uses: the previous mode is the only incumbent heuristic.
 fn c3_settings() -> BnbSettings {
     BnbSettings { rounding_heuristic: false, lcp_heuristic: false, ..BnbSettings::default() }
-}
-
-fn perturbed(p: &CcProblem, r: &mut rand::rngs::StdRng, nl: usize, eps: f64) -> CcProblem {
-    let mut q = p.clone();
-    // Only the w rows (E, F, H, c) change when the LCS is re-linearized.
-    for i in nl..2 * nl {
-        for j in 0..q.a.ncols() {
-            if q.a[(i, j)] != 0.0 {
-                q.a[(i, j)] *= 1.0 + eps * normal(r);
-            }
-        }
-        q.b[i] += eps * normal(r);
-    }
-    q
 }
 
 fn drift(z: &[f64], r: &mut rand::rngs::StdRng, s: f64) -> Vec<f64> {

@@ -12,7 +12,7 @@
 
 use std::error::Error;
 
-use bnb_miqp::{CcProblem, CcSolver};
+use bnb_miqp::CcSolver;
 use c3_admm::projection::sdp::{
     DEFAULT_ORDER2_MAX_CLIQUE, SdpProjection, SdpRelaxationKind, SdpSettings, TightOptions,
 };
@@ -63,11 +63,7 @@ fn random_cases(count: usize, seed: u64) -> Result<Vec<ProjectionProblem>, Box<d
 }
 
 fn exact(p: &ProjectionProblem) -> Result<f64, Box<dyn Error>> {
-    let s = p.setup();
-    let (a, b, pairs) = s.complementarity_rows();
-    let nz = s.dims.n_z();
-    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
-    let mut solver = CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default())?;
+    let mut solver = CcSolver::new(&p.setup().cc_problem(), BnbSettings::default())?;
     Ok(solver.solve(p.z())?.objective)
 }
 

@@ -11,7 +11,7 @@
 use std::error::Error;
 use std::time::Instant;
 
-use bnb_miqp::{CcProblem, CcSolver, DenseQp, QpProblem, QpSettings};
+use bnb_miqp::{CcSolver, DenseQp, QpProblem, QpSettings};
 use c3_admm::projection::sdp::{
     SdpProjection, SdpProjectionReport, SdpProjectionSettings, SdpRelaxationKind, TightOptions,
 };
@@ -98,11 +98,7 @@ fn qp_bound(p: &ProjectionProblem) -> Result<f64, Box<dyn Error>> {
 }
 
 fn exact(p: &ProjectionProblem) -> Result<f64, Box<dyn Error>> {
-    let s = p.setup();
-    let (a, b, pairs) = s.complementarity_rows();
-    let nz = s.dims.n_z();
-    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
-    let mut solver = CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default())?;
+    let mut solver = CcSolver::new(&p.setup().cc_problem(), BnbSettings::default())?;
     Ok(solver.solve(p.z())?.objective)
 }
 

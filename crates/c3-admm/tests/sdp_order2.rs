@@ -5,8 +5,8 @@
 
 mod support;
 
-use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings, TightOptions};
 use c3_admm::ProjectionProblem;
+use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings, TightOptions};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 

@@ -373,3 +373,18 @@ pub fn qp_objective(p: &QpProblem, x: &[f64]) -> f64 {
     let n = x.len();
     (0..n).map(|i| x[i] * (0.5 * (0..n).map(|j| p.p[(i, j)] * x[j]).sum::<f64>() + p.q[i])).sum()
 }
+
+/// A re-linearization of a C3 projection problem: only the w rows (E, F, H, c), rows
+/// `nl..2nl`, move, each nonzero by a relative `eps`·𝒩(0, 1) and c by `eps`·𝒩(0, 1).
+pub fn perturbed(p: &CcProblem, r: &mut StdRng, nl: usize, eps: f64) -> CcProblem {
+    let mut q = p.clone();
+    for i in nl..2 * nl {
+        for j in 0..q.a.ncols() {
+            if q.a[(i, j)] != 0.0 {
+                q.a[(i, j)] *= 1.0 + eps * normal(r);
+            }
+        }
+        q.b[i] += eps * normal(r);
+    }
+    q
+}

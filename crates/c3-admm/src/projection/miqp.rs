@@ -2,17 +2,10 @@
 
 use std::time::Instant;
 
-use bnb_miqp::{BigMSolver, BnbSettings, BnbStatus, CcProblem, CcSolution, CcSolver, PairSide};
+use bnb_miqp::{BigMSolver, BnbSettings, BnbStatus, CcSolution, CcSolver, PairSide};
 
 use super::{Projection, ProjectionSetup, ProjectionStats, ProjectionStatus};
 use crate::error::C3Error;
-
-/// The C3 projection as a [`CcProblem`]: v = δ = (x, λ, u), rows λ ≥ 0 and
-/// w = Ex + Fλ + Hu + c ≥ 0, pairs (i, n_λ + i), weight U on (x, λ, u).
-fn cc_problem(setup: &ProjectionSetup) -> CcProblem {
-    let (a, b, pairs) = setup.complementarity_rows();
-    CcProblem { u: setup.u_z(), a, b, pairs }
-}
 
 fn settings(s: &BnbSettings, warm_start: bool) -> BnbSettings {
     BnbSettings { warm_start: s.warm_start && warm_start, ..s.clone() }
@@ -81,7 +74,7 @@ impl MiqpProjection {
     ) -> Result<Self, C3Error> {
         let settings = settings(miqp, warm_start);
         let warm_start = settings.warm_start;
-        let solver = CcSolver::new(&cc_problem(&setup), settings)
+        let solver = CcSolver::new(&setup.cc_problem(), settings)
             .map_err(|e| C3Error::ProjectionSetup { method: "miqp", message: e.to_string() })?;
         let pairs = setup.dims.n_lambda;
         Ok(Self {
@@ -140,7 +133,7 @@ impl Projection for MiqpProjection {
 
     fn update_setup(&mut self, setup: &ProjectionSetup) -> Result<bool, C3Error> {
         self.solver
-            .update(&cc_problem(setup))
+            .update(&setup.cc_problem())
             .map_err(|e| C3Error::ProjectionSetup { method: "miqp", message: e.to_string() })?;
         self.restart_as_seeded();
         Ok(true)
@@ -189,7 +182,7 @@ impl MiqpBigMProjection {
     /// Sets up the big-M model with M = `setup.big_m`.
     pub fn new(setup: ProjectionSetup, miqp: &BnbSettings) -> Result<Self, C3Error> {
         let solver =
-            BigMSolver::new(&cc_problem(&setup), setup.big_m, settings(miqp, true)).map_err(
+            BigMSolver::new(&setup.cc_problem(), setup.big_m, settings(miqp, true)).map_err(
                 |e| C3Error::ProjectionSetup { method: "miqp-bigm", message: e.to_string() },
             )?;
         Ok(Self { solver, nz: setup.dims.n_z() })

@@ -285,6 +285,15 @@ impl ProjectionSetup {
         (a, b, (0..nl).map(|i| (i, nl + i)).collect())
     }
 
+    /// The projection as bnb-miqp's [`CcProblem`](bnb_miqp::CcProblem): v = δ = (x, λ, u),
+    /// rows λ ≥ 0 and w = Ex + Fλ + Hu + c ≥ 0 ([`Self::complementarity_rows`]), pairs
+    /// (i, n_λ + i), weight U on (x, λ, u). `CcSolver` on it gives the exact projection, as
+    /// the `miqp` method does.
+    pub fn cc_problem(&self) -> bnb_miqp::CcProblem {
+        let (a, b, pairs) = self.complementarity_rows();
+        bnb_miqp::CcProblem { u: self.u_z(), a, b, pairs }
+    }
+
     /// The (x, λ, u) block of U.
     pub(crate) fn u_z(&self) -> Mat<f64> {
         let nz = self.dims.n_z();

@@ -2,7 +2,7 @@
 //! linearizations shipped in `data/`.
 #![allow(dead_code, unreachable_pub)]
 
-use bnb_miqp::{CcProblem, CcSolver};
+use bnb_miqp::CcSolver;
 use c3_admm::{
     BlockWeights, BnbSettings, C3Costs, C3Options, C3Problem, ProjectionProblem, Weight,
 };
@@ -232,11 +232,7 @@ pub fn load_projections(file: &str) -> Vec<(ProjectionProblem, f64)> {
 
 /// The exact projection optimum by bnb-miqp's complementarity branch and bound.
 pub fn exact_optimum(p: &ProjectionProblem) -> f64 {
-    let s = p.setup();
-    let (a, b, pairs) = s.complementarity_rows();
-    let nz = s.dims.n_z();
-    let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
     let mut solver =
-        CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default()).expect("B&B setup");
+        CcSolver::new(&p.setup().cc_problem(), BnbSettings::default()).expect("B&B setup");
     solver.solve(p.z()).expect("B&B").objective
 }
