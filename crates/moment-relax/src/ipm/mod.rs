@@ -377,16 +377,7 @@ impl IpmWorkspace {
             for i in 0..m {
                 self.rp[i] = self.model.b[i] - self.ax[i];
             }
-            for (k, col) in self.model.lp_cols.iter().enumerate() {
-                for &(r, v) in col {
-                    self.rp[r] -= v * self.xl[k];
-                }
-            }
-            for (k, col) in self.model.free_cols.iter().enumerate() {
-                for &(r, v) in col {
-                    self.rp[r] -= v * self.xf[k];
-                }
-            }
+            self.model.subtract_linear(&self.xl, &self.xf, &mut self.rp);
             self.adjoint_y();
             let mut rd2 = 0.0;
             let mut cz2 = 0.0; // ‖Aᵀy + Z‖² = ‖C − Rd‖²
@@ -852,16 +843,7 @@ impl IpmWorkspace {
             self.kkt_res[i] = self.rp[i] - v;
             rmax = rmax.max(self.rp[i].abs());
         }
-        for (k, col) in self.model.lp_cols.iter().enumerate() {
-            for &(r, v) in col {
-                self.kkt_res[r] -= v * self.dxl[k];
-            }
-        }
-        for (k, col) in self.model.free_cols.iter().enumerate() {
-            for &(r, v) in col {
-                self.kkt_res[r] -= v * self.dxf[k];
-            }
-        }
+        self.model.subtract_linear(&self.dxl, &self.dxf, &mut self.kkt_res);
         for i in 0..m {
             emax = emax.max(self.kkt_res[i].abs());
         }

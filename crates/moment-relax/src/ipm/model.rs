@@ -329,6 +329,20 @@ impl Model {
         self.b.len()
     }
 
+    /// out ← out − B x_l − B_f x_f (the linear variables' part of every row).
+    pub(crate) fn subtract_linear(&self, xl: &[f64], xf: &[f64], out: &mut [f64]) {
+        for (k, col) in self.lp_cols.iter().enumerate() {
+            for &(r, v) in col {
+                out[r] -= v * xl[k];
+            }
+        }
+        for (k, col) in self.free_cols.iter().enumerate() {
+            for &(r, v) in col {
+                out[r] -= v * xf[k];
+            }
+        }
+    }
+
     pub(crate) fn row_terms(&self, i: usize) -> &[Term] {
         &self.terms[self.row_start[i]..self.row_start[i + 1]]
     }
