@@ -6,6 +6,9 @@ use faer::linalg::cholesky::llt::factor::{
 };
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use pulp::{Arch, Simd, WithSimd};
+
+use super::simd::{axpy, dot, scale, sub_rank2};
 
 /// Scratch for the kernels, sized for matrices up to `n` (blocks) and `m` (Schur).
 pub(crate) struct Scratch {
@@ -129,101 +132,34 @@ pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> boo
     ok && (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
 }
 
-pub(crate) fn cholesky_flat(a: &mut [f64], m: usize) -> Option<usize> {
-    let mut skipped = 0;
-    for j in 0..m {
-        let (left, right) = a.split_at_mut(j * m);
-        let colj = &mut right[..m];
-        let orig = colj[j];
-        if !orig.is_finite() {
-            return None;
-        }
-        // Four earlier columns per pass: column j is loaded and stored once per four
-        // updates, which matters once the Schur complement has a few hundred rows
-        // (RLT-tightened relaxations) and the factorization dominates the solve.
-        let mut k = 0;
-        while k + 4 <= j {
-            let (c0, c1, c2, c3) = (
-                &left[k * m + j..(k + 1) * m],
-                &left[(k + 1) * m + j..(k + 2) * m],
-                &left[(k + 2) * m + j..(k + 3) * m],
-                &left[(k + 3) * m + j..(k + 4) * m],
-            );
-            let (l0, l1, l2, l3) = (c0[0], c1[0], c2[0], c3[0]);
-            let cj = &mut colj[j..m];
-            let len = cj.len();
-            let (c0, c1, c2, c3) = (&c0[..len], &c1[..len], &c2[..len], &c3[..len]);
-            for i in 0..len {
-                cj[i] -= l0 * c0[i] + l1 * c1[i] + l2 * c2[i] + l3 * c3[i];
-            }
-            k += 4;
-        }
-        for k in k..j {
-            let colk = &left[k * m..(k + 1) * m];
-            let ljk = colk[j];
-            if ljk != 0.0 {
-                for i in j..m {
-                    colj[i] -= ljk * colk[i];
-                }
-            }
-        }
-        let d = colj[j];
-        if !d.is_finite() {
-            return None;
-        }
-        if d <= 1e-14 * orig.abs() || d <= f64::MIN_POSITIVE {
-            skipped += 1;
-            colj[j] = 1e32;
-            for v in &mut colj[j + 1..m] {
-                *v = 0.0;
-            }
-        } else {
-            let l = d.sqrt();
-            colj[j] = l;
-            let inv = 1.0 / l;
-            for v in &mut colj[j + 1..m] {
-                *v *= inv;
-            }
-        }
-    }
-    Some(skipped)
-}
-
-/// Solves (L Lᵀ) x = b in place for the lower factor of [`cholesky_flat`].
-pub(crate) fn chol_solve_flat(l: &[f64], m: usize, b: &mut [f64]) {
-    for j in 0..m {
-        let col = &l[j * m..(j + 1) * m];
-        let v = b[j] / col[j];
-        b[j] = v;
-        for i in (j + 1)..m {
-            b[i] -= col[i] * v;
-        }
-    }
-    for j in (0..m).rev() {
-        let col = &l[j * m..(j + 1) * m];
-        let mut v = b[j];
-        for i in (j + 1)..m {
-            v -= col[i] * b[i];
-        }
-        b[j] = v / col[j];
-    }
-}
-
 /// linv = L⁻¹ for a lower-triangular L (forward substitution on the identity, n³/6 flops,
 /// down contiguous columns).
 pub(crate) fn lower_inverse(l: &Mat<f64>, linv: &mut Mat<f64>) {
-    let n = l.nrows();
-    linv.fill(0.0);
-    for j in 0..n {
-        let col = linv.col_as_slice_mut(j);
-        col[j] = 1.0;
-        for k in j..n {
-            let lk = l.col_as_slice(k);
-            let y = col[k] / lk[k];
-            col[k] = y;
-            if y != 0.0 {
-                for (c, &lv) in col[k + 1..n].iter_mut().zip(&lk[k + 1..n]) {
-                    *c -= y * lv;
+    Arch::new().dispatch(LowerInverse { l, linv })
+}
+
+struct LowerInverse<'a> {
+    l: &'a Mat<f64>,
+    linv: &'a mut Mat<f64>,
+}
+
+impl WithSimd for LowerInverse<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { l, linv } = self;
+        let n = l.nrows();
+        linv.fill(0.0);
+        for j in 0..n {
+            let col = linv.col_as_slice_mut(j);
+            col[j] = 1.0;
+            for k in j..n {
+                let lk = l.col_as_slice(k);
+                let y = col[k] / lk[k];
+                col[k] = y;
+                if y != 0.0 {
+                    axpy(simd, &mut col[k + 1..n], -y, &lk[k + 1..n]);
                 }
             }
         }
@@ -282,60 +218,66 @@ fn tridiagonalize(
     v: &mut [f64],
     p: &mut [f64],
 ) {
-    for k in 0..n.saturating_sub(2) {
-        let m = n - k - 1;
-        let off = k + 1;
-        // x = A[k+1.., k]; v = x − α e₁ normalized, α = −sign(x₀)‖x‖.
-        let x = &a[k * n + off..k * n + n];
-        let mut nx = 0.0;
-        for (vi, &xi) in v[..m].iter_mut().zip(x) {
-            *vi = xi;
-            nx += xi * xi;
-        }
-        let nx = nx.sqrt();
-        d[k] = a[k * n + k];
-        if nx == 0.0 {
-            e[k] = 0.0;
-            continue;
-        }
-        let alpha = if v[0] > 0.0 { -nx } else { nx };
-        e[k] = alpha;
-        v[0] -= alpha;
-        let nv = v[..m].iter().map(|x| x * x).sum::<f64>().sqrt();
-        if nv == 0.0 {
-            continue;
-        }
-        let inv = 1.0 / nv;
-        for x in &mut v[..m] {
-            *x *= inv;
-        }
-        let (v, p) = (&v[..m], &mut p[..m]);
-        // p = A_sub v.
-        p.fill(0.0);
-        for (j, &vj) in v.iter().enumerate() {
-            let col = &a[(off + j) * n + off..(off + j) * n + off + m];
-            for i in 0..m {
-                p[i] += col[i] * vj;
+    Arch::new().dispatch(Tridiagonalize { a, n, d, e, v, p })
+}
+
+struct Tridiagonalize<'a> {
+    a: &'a mut [f64],
+    n: usize,
+    d: &'a mut [f64],
+    e: &'a mut [f64],
+    v: &'a mut [f64],
+    p: &'a mut [f64],
+}
+
+impl WithSimd for Tridiagonalize<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { a, n, d, e, v, p } = self;
+        for k in 0..n.saturating_sub(2) {
+            let m = n - k - 1;
+            let off = k + 1;
+            // x = A[k+1.., k]; v = x − α e₁ normalized, α = −sign(x₀)‖x‖.
+            let x = &a[k * n + off..k * n + n];
+            v[..m].copy_from_slice(x);
+            let nx = dot(simd, x, x).sqrt();
+            d[k] = a[k * n + k];
+            if nx == 0.0 {
+                e[k] = 0.0;
+                continue;
+            }
+            let alpha = if v[0] > 0.0 { -nx } else { nx };
+            e[k] = alpha;
+            v[0] -= alpha;
+            let nv = dot(simd, &v[..m], &v[..m]).sqrt();
+            if nv == 0.0 {
+                continue;
+            }
+            scale(simd, &mut v[..m], 1.0 / nv);
+            let (v, p) = (&v[..m], &mut p[..m]);
+            // p = A_sub v.
+            p.fill(0.0);
+            for (j, &vj) in v.iter().enumerate() {
+                let col = &a[(off + j) * n + off..(off + j) * n + off + m];
+                axpy(simd, p, vj, col);
+            }
+            // w = p − (vᵀp) v (kept in p); A_sub ← A_sub − 2(v wᵀ + w vᵀ).
+            let kk = dot(simd, v, p);
+            axpy(simd, p, -kk, v);
+            for j in 0..m {
+                let (vj, pj) = (2.0 * v[j], 2.0 * p[j]);
+                let col = &mut a[(off + j) * n + off..(off + j) * n + off + m];
+                sub_rank2(simd, col, v, pj, p, vj);
             }
         }
-        // w = p − (vᵀp) v (kept in p); A_sub ← A_sub − 2(v wᵀ + w vᵀ).
-        let kk: f64 = v.iter().zip(p.iter()).map(|(a, b)| a * b).sum();
-        for (pi, &vi) in p.iter_mut().zip(v) {
-            *pi -= kk * vi;
+        if n >= 2 {
+            d[n - 2] = a[(n - 2) * n + n - 2];
+            e[n - 2] = a[(n - 2) * n + n - 1];
         }
-        for j in 0..m {
-            let (vj, pj) = (2.0 * v[j], 2.0 * p[j]);
-            let col = &mut a[(off + j) * n + off..(off + j) * n + off + m];
-            for i in 0..m {
-                col[i] -= v[i] * pj + p[i] * vj;
-            }
-        }
+        d[n - 1] = a[(n - 1) * n + n - 1];
     }
-    if n >= 2 {
-        d[n - 2] = a[(n - 2) * n + n - 2];
-        e[n - 2] = a[(n - 2) * n + n - 1];
-    }
-    d[n - 1] = a[(n - 1) * n + n - 1];
 }
 
 /// A lower bound (within a relative 1e-7) on the smallest eigenvalue of the symmetric
@@ -534,61 +476,6 @@ mod tests {
             });
             let lb = lower_bound_of(&a);
             assert!((-1.0 - 1e-6..=-1.0 + 1e-10).contains(&lb), "n {n} mult {mult}: {lb}");
-        }
-    }
-
-    /// The four-column update must give the factor of a full-rank matrix (L Lᵀ = A) and
-    /// freeze exactly the dependent rows of a rank-deficient one.
-    #[test]
-    fn schur_cholesky_factors_and_freezes_dependent_rows() {
-        let mut seed = 3u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        for m in [3usize, 7, 30, 211] {
-            for rank in [m, m / 2 + 1] {
-                let g: Vec<f64> = (0..m * rank).map(|_| rnd()).collect();
-                let w: Vec<f64> = (0..m).map(|i| 1.0 + i as f64).collect();
-                let mut a = vec![0.0; m * m];
-                for j in 0..m {
-                    for i in 0..m {
-                        let v: f64 = (0..rank).map(|k| g[k * m + i] * g[k * m + j]).sum();
-                        a[j * m + i] = v * (w[i] * w[j]).sqrt();
-                    }
-                }
-                let orig = a.clone();
-                let frozen = cholesky_flat(&mut a, m).expect("finite");
-                if rank == m {
-                    assert_eq!(frozen, 0, "m {m}");
-                    let mut err: f64 = 0.0;
-                    for j in 0..m {
-                        for i in j..m {
-                            let v: f64 = (0..=j).map(|k| a[k * m + i] * a[k * m + j]).sum();
-                            err = err.max((v - orig[j * m + i]).abs());
-                        }
-                    }
-                    assert!(err <= 1e-10 * m as f64 * m as f64, "m {m}: {err:e}");
-                } else {
-                    // Dependent rows are frozen, and a right-hand side in the range of A is
-                    // still solved: A x = b to working accuracy.
-                    assert!(frozen + 1 >= m - rank && frozen <= m - rank, "m {m}: {frozen}");
-                    let c: Vec<f64> = (0..m).map(|_| rnd()).collect();
-                    let b: Vec<f64> =
-                        (0..m).map(|i| (0..m).map(|j| orig[j * m + i] * c[j]).sum()).collect();
-                    let mut x = b.clone();
-                    chol_solve_flat(&a, m, &mut x);
-                    let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    let rn = (0..m)
-                        .map(|i| {
-                            let ax: f64 = (0..m).map(|j| orig[j * m + i] * x[j]).sum();
-                            (ax - b[i]).powi(2)
-                        })
-                        .sum::<f64>()
-                        .sqrt();
-                    assert!(rn <= 1e-6 * bn, "m {m}: residual {rn:e} of {bn:e}");
-                }
-            }
         }
     }
 }

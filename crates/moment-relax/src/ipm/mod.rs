@@ -12,7 +12,9 @@
 //! while ‖Aᵀy + Z‖/bᵀy → 0, a primal ray when −⟨C, X⟩ grows while ‖A(X)‖/|⟨C, X⟩| → 0.
 
 mod dense;
+mod flat;
 mod model;
+mod simd;
 
 use std::time::Instant;
 
@@ -664,30 +666,30 @@ impl IpmWorkspace {
     fn assemble_and_factor(&mut self) -> bool {
         let m = self.model.m();
         let model = &self.model;
+        // M_ij = Σ_{t ∈ row i, u ∈ row j} w_t w_u ⟨sym(a bᵀ), X sym(c dᵀ) G⟩ from the Gram
+        // matrices Q = WᵀXW and P = WᵀGW (both symmetric). The four Q and P columns of a term
+        // of row i are fetched once and reused down rows j ≥ i, which keeps the inner loop to
+        // eight slice reads per term pair.
         for i in 0..m {
-            let ti = model.row_terms(i);
-            for j in i..m {
-                let tj = model.row_terms(j);
-                let mut s = 0.0;
-                for t in ti {
-                    let bw = &self.bw[t.block as usize];
-                    let (a, b) = (t.p as usize, t.q as usize);
-                    for u in tj {
+            let out = &mut self.schur[i * m + i..(i + 1) * m];
+            out.fill(0.0);
+            for t in model.row_terms(i) {
+                let bw = &self.bw[t.block as usize];
+                let (a, b) = (t.p as usize, t.q as usize);
+                let (qa, qb) = (bw.q.col_as_slice(a), bw.q.col_as_slice(b));
+                let (pa, pb) = (bw.p.col_as_slice(a), bw.p.col_as_slice(b));
+                let wt = 0.25 * t.w;
+                for (o, j) in out.iter_mut().zip(i..m) {
+                    let mut s = 0.0;
+                    for u in model.row_terms(j) {
                         if u.block != t.block {
                             continue;
                         }
                         let (c, d) = (u.p as usize, u.q as usize);
-                        let (q, p) = (&bw.q, &bw.p);
-                        s += t.w
-                            * u.w
-                            * (q[(b, c)] * p[(d, a)]
-                                + q[(b, d)] * p[(c, a)]
-                                + q[(a, c)] * p[(d, b)]
-                                + q[(a, d)] * p[(c, b)]);
+                        s += u.w * (qb[c] * pa[d] + qb[d] * pa[c] + qa[c] * pb[d] + qa[d] * pb[c]);
                     }
+                    *o += wt * s;
                 }
-                // Lower triangle, column-major: entry (j, i) with j ≥ i.
-                self.schur[i * m + j] = 0.25 * s;
             }
         }
         for (k, col) in model.lp_cols.iter().enumerate() {
@@ -701,7 +703,7 @@ impl IpmWorkspace {
             }
         }
         self.schur_raw.copy_from_slice(&self.schur);
-        if dense::cholesky_flat(&mut self.schur, m).is_none() {
+        if flat::cholesky_flat(&mut self.schur, m).is_none() {
             return false;
         }
         let nf = model.free_cols.len();
@@ -712,7 +714,7 @@ impl IpmWorkspace {
                 for &(r, v) in col {
                     self.free_y[k * m + r] += v;
                 }
-                dense::chol_solve_flat(&self.schur, m, &mut self.free_y[k * m..(k + 1) * m]);
+                flat::chol_solve_flat(&self.schur, m, &mut self.free_y[k * m..(k + 1) * m]);
             }
             for a in 0..nf {
                 for b in a..nf {
@@ -723,7 +725,7 @@ impl IpmWorkspace {
                     self.free_s[a * nf + b] = s;
                 }
             }
-            if dense::cholesky_flat(&mut self.free_s, nf).is_none() {
+            if flat::cholesky_flat(&mut self.free_s, nf).is_none() {
                 return false;
             }
         }
@@ -904,7 +906,7 @@ impl IpmWorkspace {
             self.kkt_r.iter().chain(&self.rf).map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
         for _ in 0..2 {
             // res = r − M dy − B_f dx_f,  res_f = r_f − B_fᵀ dy.
-            sym_lower_matvec(&self.schur_raw, m, &self.dy, &mut self.kkt_res);
+            flat::sym_lower_matvec(&self.schur_raw, m, &self.dy, &mut self.kkt_res);
             for i in 0..m {
                 self.kkt_res[i] = self.kkt_r[i] - self.kkt_res[i];
             }
@@ -1136,7 +1138,7 @@ fn kkt_solve(
     dxf: &mut [f64],
 ) {
     let m = model.m();
-    dense::chol_solve_flat(l, m, r);
+    flat::chol_solve_flat(l, m, r);
     let nf = model.free_cols.len();
     if nf == 0 {
         return;
@@ -1149,27 +1151,12 @@ fn kkt_solve(
         }
         dxf[a] = s - rf[a];
     }
-    dense::chol_solve_flat(free_s, nf, dxf);
+    flat::chol_solve_flat(free_s, nf, dxf);
     for i in 0..m {
         let mut s = 0.0;
         for a in 0..nf {
             s += free_y[a * m + i] * dxf[a];
         }
         r[i] -= s;
-    }
-}
-
-/// out = M v for a symmetric M stored in the lower triangle (column-major).
-fn sym_lower_matvec(mlow: &[f64], m: usize, v: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for j in 0..m {
-        let col = &mlow[j * m..(j + 1) * m];
-        let vj = v[j];
-        let mut acc = col[j] * vj;
-        for i in (j + 1)..m {
-            out[i] += col[i] * vj;
-            acc += col[i] * v[i];
-        }
-        out[j] += acc;
     }
 }
