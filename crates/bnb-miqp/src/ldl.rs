@@ -19,6 +19,11 @@ pub(crate) struct Ldl {
     row: Vec<f64>,
     /// Scratch for the rank-1 update in [`Ldl::remove`].
     z: Vec<f64>,
+    /// `L⁻¹ b` for the right-hand side of [`Ldl::solve_cached`], valid in its first
+    /// `fwd_len` entries: rows of `L` above a removed or appended row do not change, so
+    /// neither do those entries of the forward solve.
+    fwd: Vec<f64>,
+    fwd_len: usize,
 }
 
 impl Ldl {
@@ -30,6 +35,8 @@ impl Ldl {
             d: vec![0.0; cap],
             row: vec![0.0; cap],
             z: vec![0.0; cap],
+            fwd: vec![0.0; cap],
+            fwd_len: 0,
         }
     }
 
@@ -43,6 +50,28 @@ impl Ldl {
 
     pub(crate) fn clear(&mut self) {
         self.n = 0;
+        self.fwd_len = 0;
+    }
+
+    /// Forgets the cached forward solve of [`Ldl::solve_cached`] (its right-hand side
+    /// changed).
+    pub(crate) fn forget_rhs(&mut self) {
+        self.fwd_len = 0;
+    }
+
+    /// [`Ldl::solve_in_place`] for a right-hand side whose entries at the positions that
+    /// were already in the factor at the previous call are unchanged (the working set's
+    /// `d_W` while `d` is fixed): the forward solve is only extended past the cached
+    /// entries. Same operations in the same order as the full solve.
+    pub(crate) fn solve_cached(&mut self, x: &mut [f64]) {
+        let n = self.n;
+        let from = self.fwd_len.min(n);
+        crate::simd::unit_forward(&self.l, self.cap, from, &x[..n], &mut self.fwd[..n]);
+        self.fwd_len = n;
+        for i in 0..n {
+            x[i] = self.fwd[i] / self.d[i];
+        }
+        self.back_solve(x);
     }
 
     /// Tries to append a row with off-diagonal entries `k` (`K_W,j`, length |W|) and diagonal
@@ -52,7 +81,8 @@ impl Ldl {
     pub(crate) fn try_append(&mut self, k: &[f64], kjj: f64, tol: f64) -> bool {
         let n = self.n;
         debug_assert_eq!(k.len(), n);
-        // Forward solve L t = k, kept in `row` before scaling by D⁻¹.
+        // Forward solve L t = k, kept in `row` before scaling by D⁻¹ (scalar: at the
+        // lengths of a working set the vector dot products were slower here).
         for i in 0..n {
             let li = &self.l[i * self.cap..i * self.cap + i];
             let mut t = k[i];
@@ -104,15 +134,7 @@ impl Ldl {
 
     fn back_solve(&self, x: &mut [f64]) {
         let n = self.n;
-        for i in (0..n).rev() {
-            let xi = x[i];
-            if xi != 0.0 {
-                let li = &self.l[i * self.cap..i * self.cap + i];
-                for (c, &lv) in li.iter().enumerate() {
-                    x[c] -= lv * xi;
-                }
-            }
-        }
+        crate::simd::unit_back_solve(&self.l, self.cap, &mut x[..n]);
     }
 
     /// Removes row and column `p`. The trailing block gets the rank-1 term `D_p l lᵀ` of the
@@ -139,6 +161,7 @@ impl Ldl {
             self.d[r - 1] = self.d[r];
         }
         self.n = n - 1;
+        self.fwd_len = self.fwd_len.min(p);
         // Rank-1 update of the trailing block (new indices p..n-1) by alpha z zᵀ.
         for jj in 0..t {
             let j = p + jj;
@@ -170,6 +193,8 @@ impl Ldl {
         }
         self.d[..n].copy_from_slice(&other.d[..n]);
         self.n = n;
+        self.fwd_len = other.fwd_len.min(n);
+        self.fwd[..self.fwd_len].copy_from_slice(&other.fwd[..self.fwd_len]);
     }
 }
 

@@ -131,6 +131,7 @@ impl LdpCore {
     /// as is; every solve starts from [`LdpCore::start_with_fixed`], which refactors it.
     pub(crate) fn set_k(&mut self, k: &[f64]) {
         self.k.copy_from_slice(k);
+        self.ldl.forget_rhs();
     }
 
     pub(crate) fn capacity(&self) -> usize {
@@ -144,6 +145,7 @@ impl LdpCore {
     /// Sets the right-hand side; the feasibility tolerance becomes `feas_tol·max(1, ‖d‖∞)`.
     pub(crate) fn set_d(&mut self, d: &[f64]) {
         self.d.copy_from_slice(d);
+        self.ldl.forget_rhs();
         let scale = d.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         self.tol = self.feas_tol * scale;
     }
@@ -223,20 +225,9 @@ impl LdpCore {
     }
 
     fn compute_slacks(&mut self) {
-        let m = self.m;
-        for j in 0..m {
-            self.s[j] = -self.d[j];
-        }
-        for p in 0..self.ldl.len() {
-            let mu = self.mu[p];
-            if mu != 0.0 {
-                let row = &self.k[self.w[p] * m..(self.w[p] + 1) * m];
-                for (s, &kv) in self.s.iter_mut().zip(row) {
-                    *s += mu * kv;
-                }
-            }
-        }
-        for p in 0..self.ldl.len() {
+        let n = self.ldl.len();
+        crate::simd::slacks(&mut self.s, &self.d, &self.k, &self.w[..n], &self.mu[..n]);
+        for p in 0..n {
             self.s[self.w[p]] = 0.0;
         }
     }
@@ -335,7 +326,7 @@ impl LdpCore {
             for p in 0..n {
                 self.mu_plus[p] = self.d[self.w[p]];
             }
-            self.ldl.solve_in_place(&mut self.mu_plus[..n]);
+            self.ldl.solve_cached(&mut self.mu_plus[..n]);
             let scale = self.mu_plus[..n].iter().fold(1.0f64, |a, v| a.max(v.abs()));
             let neg = -1e-14 * scale;
             let mut t = 1.0;
@@ -369,18 +360,55 @@ impl LdpCore {
 
     /// Starts a node with equality rows `fixed_rows` (also marked fixed) from an empty
     /// working set. Returns false if they are inconsistent.
+    ///
+    /// With only equality rows in W no multiplier can block (their signs are free), so the
+    /// stationary point of each intermediate working set is never used except to test a
+    /// dependent row: the rows are appended to the factor and μ is solved for once at the
+    /// end, or before a dependent row. This is the same arithmetic as adding the rows one by
+    /// one with [`LdpCore::add_row`] (the last solve uses the same factor and right-hand
+    /// side), minus one solve per row.
     pub(crate) fn start_with_fixed(
         &mut self,
         fixed_rows: impl Iterator<Item = usize>,
     ) -> Result<bool, ()> {
         self.clear();
+        let mut stale = false;
         for j in fixed_rows {
             self.fixed[j] = true;
-            if !self.add_row(j)? {
+            let n = self.ldl.len();
+            self.fill_kcol(j);
+            let kjj = self.k[j * self.m + j];
+            if self.ldl.try_append(&self.kcol[..n], kjj, self.dep_tol) {
+                self.w[n] = j;
+                self.mu[n] = 0.0;
+                self.pos[j] = n;
+                stale = true;
+                continue;
+            }
+            if stale {
+                self.stationary_fixed();
+                stale = false;
+            }
+            // A dependent equality is implied when W already satisfies it; otherwise the
+            // null direction has no free multiplier to stop it: the rows are inconsistent.
+            if self.slack_of(j).abs() > self.tol {
                 return Ok(false);
             }
         }
+        if stale {
+            self.stationary_fixed();
+        }
         Ok(true)
+    }
+
+    /// μ ← K_WW⁻¹ d_W, the stationary point of a working set of equality rows only.
+    fn stationary_fixed(&mut self) {
+        let n = self.ldl.len();
+        for p in 0..n {
+            self.mu_plus[p] = self.d[self.w[p]];
+        }
+        self.ldl.solve_cached(&mut self.mu_plus[..n]);
+        self.mu[..n].copy_from_slice(&self.mu_plus[..n]);
     }
 
     /// Adds the free rows of a guessed working set (skipping dependent ones), then drops the
@@ -404,7 +432,7 @@ impl LdpCore {
             for p in 0..n {
                 self.mu_plus[p] = self.d[self.w[p]];
             }
-            self.ldl.solve_in_place(&mut self.mu_plus[..n]);
+            self.ldl.solve_cached(&mut self.mu_plus[..n]);
             let mut worst = 0.0;
             let mut block = NONE;
             for p in 0..n {

@@ -9,6 +9,7 @@ mod ldp;
 mod miqp;
 mod qp;
 mod settings;
+mod simd;
 mod solution;
 mod transform;
 mod tree;
