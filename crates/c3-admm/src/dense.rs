@@ -1,7 +1,9 @@
 //! Tiny column-major dense kernels for the per-knot blocks (n ≤ a few dozen).
 //!
 //! faer is the public matrix type, but its per-call overhead dominates at these sizes; the
-//! Riccati recursion and the projections run on these flat buffers instead.
+//! Riccati recursion and the projections run on these flat buffers instead. The Riccati
+//! recursion itself runs on the SIMD versions in `qp::simd`; the scalar kernels it used are
+//! kept under `cfg(test)` as their reference.
 
 use faer::Mat;
 
@@ -172,17 +174,18 @@ impl ColPattern {
 
     /// The nonzero rows of column j.
     #[inline]
-    fn nonzero_rows(&self, j: usize) -> &[usize] {
+    pub(crate) fn nonzero_rows(&self, j: usize) -> &[usize] {
         &self.rows[self.start[j]..self.start[j + 1]]
     }
 
     /// The nonzero rows of column j when it takes the sparse path.
     #[inline]
-    fn sparse_col(&self, j: usize) -> Option<&[usize]> {
+    pub(crate) fn sparse_col(&self, j: usize) -> Option<&[usize]> {
         self.sparse[j].then(|| &self.rows[self.start[j]..self.start[j + 1]])
     }
 }
 
+#[cfg(test)]
 /// [`gemm_nn`] with the pattern of `b` precomputed (its zeros are skipped either way).
 pub(crate) fn gemm_nn_pat(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm, pat: &ColPattern) {
     debug_assert_eq!(a.cols, b.rows);
@@ -202,6 +205,7 @@ pub(crate) fn gemm_nn_pat(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm, pat: &ColPatte
     }
 }
 
+#[cfg(test)]
 /// [`gemm_tn`] with the pattern of `a` precomputed.
 pub(crate) fn gemm_tn_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
     debug_assert_eq!(a.rows, b.rows);
@@ -226,6 +230,7 @@ pub(crate) fn gemm_tn_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &
     }
 }
 
+#[cfg(test)]
 /// [`gemm_tn_sym`] with the pattern of `a` precomputed.
 pub(crate) fn gemm_tn_sym_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, b: &Dm) {
     debug_assert_eq!(a.rows, b.rows);
@@ -248,6 +253,7 @@ pub(crate) fn gemm_tn_sym_pat(c: &mut Dm, alpha: f64, a: &Dm, pat: &ColPattern, 
     }
 }
 
+#[cfg(test)]
 /// [`gemv_t`] with the pattern of `a` precomputed.
 pub(crate) fn gemv_t_pat(y: &mut [f64], alpha: f64, a: &Dm, pat: &ColPattern, x: &[f64]) {
     debug_assert_eq!((a.cols, a.rows), (y.len(), x.len()));
@@ -286,6 +292,7 @@ pub(crate) fn gemm_tn(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm) {
     }
 }
 
+#[cfg(test)]
 /// `c ← c + α aᵀ b` where the product is known to be symmetric (e.g. B̄ᵀ(P B̄) with P
 /// symmetric): only the lower triangle is computed, then mirrored.
 pub(crate) fn gemm_tn_sym(c: &mut Dm, alpha: f64, a: &Dm, b: &Dm) {
@@ -338,6 +345,7 @@ pub(crate) fn gemv_t(y: &mut [f64], alpha: f64, a: &Dm, x: &[f64]) {
     }
 }
 
+#[cfg(test)]
 /// In-place Cholesky `a = L Lᵀ` of a symmetric matrix (lower triangle used and
 /// overwritten; the strict upper triangle is zeroed). Fails when a pivot is not positive
 /// relative to the diagonal scale, which means the matrix is not numerically positive
@@ -372,6 +380,7 @@ pub(crate) fn cholesky_in_place(a: &mut Dm) -> Result<(), usize> {
     Ok(())
 }
 
+#[cfg(test)]
 /// `x ← L⁻¹ x` for the lower-triangular `L`.
 #[inline]
 pub(crate) fn forward_subst(l: &Dm, x: &mut [f64]) {
@@ -388,6 +397,7 @@ pub(crate) fn forward_subst(l: &Dm, x: &mut [f64]) {
     }
 }
 
+#[cfg(test)]
 /// `x ← L⁻ᵀ x` for the lower-triangular `L`.
 #[inline]
 pub(crate) fn backward_subst(l: &Dm, x: &mut [f64]) {
@@ -399,6 +409,7 @@ pub(crate) fn backward_subst(l: &Dm, x: &mut [f64]) {
     }
 }
 
+#[cfg(test)]
 /// Solves `L Lᵀ x = b` in place given the Cholesky factor `L`.
 pub(crate) fn cholesky_solve(l: &Dm, b: &mut [f64]) {
     forward_subst(l, b);

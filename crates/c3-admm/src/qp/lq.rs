@@ -22,10 +22,10 @@
 //! once the factorization exists ([`RiccatiFactor::solve`]). Knot 0 is solved directly
 //! because x₀ is known, which also lets λ₀ be fixed without changing the factorization.
 
-use crate::dense::{
-    ColPattern, Dm, backward_subst, cholesky_in_place, cholesky_solve, forward_subst, gemm_nn_pat,
-    gemm_tn_pat, gemm_tn_sym, gemm_tn_sym_pat, gemv_n, gemv_t, gemv_t_pat,
-};
+use pulp::{Arch, Simd, WithSimd};
+
+use super::simd;
+use crate::dense::{ColPattern, Dm};
 
 /// Dynamics `x_{k+1} = A_k x_k + B̄_k v_k + c_k` for k = 0..N−1.
 ///
@@ -154,10 +154,13 @@ pub(crate) struct RiccatiFactor {
     n_fixed: usize,
     /// P_k for k = 1..N at index k (index 0 unused).
     p: Vec<Dm>,
-    /// Y_k = L_k⁻¹Ĥ_vx (m × n), k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never formed
-    /// (the passes apply L_k⁻ᵀ to vectors instead, which saves a triangular solve with n
-    /// right-hand sides per knot and factorization).
+    /// Scratch for Ĥ_vx (m × n) at k ≥ 1.
     k: Vec<Dm>,
+    /// Y_kᵀ (n × m) with Y_k = L_k⁻¹Ĥ_vx, k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never
+    /// formed (the passes apply L_k⁻ᵀ to vectors instead, which saves a triangular solve
+    /// with n right-hand sides per knot and factorization). Stored transposed so that the
+    /// row-oriented solve for Y and the product YᵀY run over columns of length n.
+    yt: Vec<Dm>,
     /// Cholesky factors of Ĥ_vv at k ≥ 1 (index 0: the full Ĥ_vv at knot 0).
     l: Vec<Dm>,
     /// Ĥ_vv and Ĥ_vx at knot 0.
@@ -190,6 +193,7 @@ impl RiccatiFactor {
             n_fixed,
             p: vec![Dm::zeros(n, n); horizon + 1],
             k: vec![Dm::zeros(m, n); horizon],
+            yt: vec![Dm::zeros(n, m); horizon],
             l: vec![Dm::zeros(m, m); horizon],
             huu0: Dm::zeros(m, m),
             hux0: Dm::zeros(m, n),
@@ -216,6 +220,16 @@ impl RiccatiFactor {
         dynamics: &LqDynamics,
         hess: &LqHessian,
     ) -> Result<(), NotConvex> {
+        Arch::new().dispatch(FactorJob { f: self, dynamics, hess })
+    }
+
+    #[inline(always)]
+    fn factor_with<S: Simd>(
+        &mut self,
+        simd: S,
+        dynamics: &LqDynamics,
+        hess: &LqHessian,
+    ) -> Result<(), NotConvex> {
         let nk = dynamics.horizon();
         self.p[nk].copy_from(&hess.hn);
         for k in (0..nk).rev() {
@@ -225,35 +239,35 @@ impl RiccatiFactor {
                 (&hi[0], &mut lo[k])
             };
             self.pa.fill_zero();
-            gemm_nn_pat(&mut self.pa, 1.0, p_next, a, &dynamics.a_pat[k]);
+            simd::gemm_nn_pat(simd, &mut self.pa, p_next, a, &dynamics.a_pat[k]);
             self.pb.fill_zero();
-            gemm_nn_pat(&mut self.pb, 1.0, p_next, bv, &dynamics.bv_pat[k]);
+            simd::gemm_nn_pat(simd, &mut self.pb, p_next, bv, &dynamics.bv_pat[k]);
             let (huu, hux) = if k == 0 {
                 (&mut self.huu0, &mut self.hux0)
             } else {
                 (&mut self.l[k], &mut self.k[k])
             };
             huu.copy_from(&hess.hvv[k]);
-            gemm_tn_sym_pat(huu, 1.0, bv, &dynamics.bv_pat[k], &self.pb);
+            simd::gemm_tn_sym_pat(simd, huu, 1.0, bv, Some(&dynamics.bv_pat[k]), &self.pb);
             huu.symmetrize();
             hux.copy_from(&hess.hvx[k]);
-            gemm_tn_pat(hux, 1.0, bv, &dynamics.bv_pat[k], &self.pa);
+            simd::gemm_tn_pat(simd, hux, bv, &dynamics.bv_pat[k], &self.pa);
             if k == 0 {
                 break;
             }
             // P_k = H_xx + AᵀPA − Ĥ_vxᵀ Ĥ_vv⁻¹ Ĥ_vx; compute it before K overwrites Ĥ_vx.
             rest.copy_from(&hess.hxx[k]);
-            gemm_tn_sym_pat(rest, 1.0, a, &dynamics.a_pat[k], &self.pa);
-            cholesky_in_place(&mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
+            simd::gemm_tn_sym_pat(simd, rest, 1.0, a, Some(&dynamics.a_pat[k]), &self.pa);
+            simd::cholesky_in_place(simd, &mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
             // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = YᵀY with Y = L⁻¹Ĥ_vx, in the buffer that
             // holds Ĥ_vx.
-            let kk = &mut self.k[k];
-            forward_subst_mat(&self.l[k], kk);
-            gemm_tn_sym(rest, -1.0, kk, kk);
+            let yt = &mut self.yt[k];
+            simd::forward_subst_rows(simd, &self.l[k], &self.k[k], yt);
+            simd::sub_gram_rows(simd, rest, yt);
             rest.symmetrize();
         }
         self.l[0].copy_from(&self.huu0);
-        self.full_ok = cholesky_in_place(&mut self.l[0]).is_ok();
+        self.full_ok = simd::cholesky_in_place(simd, &mut self.l[0]).is_ok();
         if self.n_fixed > 0 {
             let f = self.n_fixed;
             let mf = self.m - f;
@@ -262,7 +276,7 @@ impl RiccatiFactor {
                     *self.l0_free.at_mut(i, j) = self.huu0.at(f + i, f + j);
                 }
             }
-            self.free_ok = cholesky_in_place(&mut self.l0_free).is_ok();
+            self.free_ok = simd::cholesky_in_place(simd, &mut self.l0_free).is_ok();
         } else {
             self.free_ok = self.full_ok;
         }
@@ -280,6 +294,19 @@ impl RiccatiFactor {
         v0_fixed: Option<&[f64]>,
         out: &mut Trajectory,
     ) -> Result<(), NotConvex> {
+        Arch::new().dispatch(SolveJob { f: self, dynamics, lin, x0, v0_fixed, out })
+    }
+
+    #[inline(always)]
+    fn solve_with<S: Simd>(
+        &mut self,
+        simd: S,
+        dynamics: &LqDynamics,
+        lin: &LqLinear,
+        x0: &[f64],
+        v0_fixed: Option<&[f64]>,
+        out: &mut Trajectory,
+    ) -> Result<(), NotConvex> {
         let needed = if v0_fixed.is_some() { self.free_ok } else { self.full_ok };
         if !needed {
             return Err(NotConvex { knot: 0 });
@@ -291,30 +318,31 @@ impl RiccatiFactor {
             let (a, bv) = (&dynamics.a[k], &dynamics.bv[k]);
             // s = P_{k+1} c_k + p_{k+1}
             self.s.copy_from_slice(&self.pvec[k + 1]);
-            gemv_n(&mut self.s, 1.0, &self.p[k + 1], &dynamics.c[k]);
+            simd::gemv_n(simd, &mut self.s, 1.0, &self.p[k + 1], &dynamics.c[k]);
             self.hu.copy_from_slice(&lin.hv[k]);
-            gemv_t_pat(&mut self.hu, 1.0, bv, &dynamics.bv_pat[k], &self.s);
+            simd::gemv_t_pat(simd, &mut self.hu, 1.0, bv, Some(&dynamics.bv_pat[k]), &self.s);
             if k == 0 {
                 break;
             }
             // g = L⁻¹ĥ_v: k_k = −L⁻ᵀg and Kᵀĥ_v = −Yᵀg.
             let g = &mut self.kff[k];
             g.copy_from_slice(&self.hu);
-            forward_subst(&self.l[k], g);
+            simd::forward_subst(simd, &self.l[k], g);
             let pk = &mut self.pvec[k];
             pk.copy_from_slice(&lin.hx[k]);
-            gemv_t_pat(pk, 1.0, a, &dynamics.a_pat[k], &self.s);
-            gemv_t(pk, -1.0, &self.k[k], g);
+            simd::gemv_t_pat(simd, pk, 1.0, a, Some(&dynamics.a_pat[k]), &self.s);
+            simd::gemv_n(simd, pk, -1.0, &self.yt[k], g);
         }
         // Knot 0: ĥ_v0 = h_v + B̄ᵀs + Ĥ_vx x₀, then minimise ½vᵀĤ_vv v + ĥ_v0ᵀv.
-        gemv_n(&mut self.hu, 1.0, &self.hux0, x0);
+        simd::gemv_n(simd, &mut self.hu, 1.0, &self.hux0, x0);
         out.x[..n].copy_from_slice(x0);
         {
             let v0 = &mut out.v[..m];
             match v0_fixed {
                 None => {
                     v0.copy_from_slice(&self.hu);
-                    cholesky_solve(&self.l[0], v0);
+                    simd::forward_subst(simd, &self.l[0], v0);
+                    simd::backward_subst(simd, &self.l[0], v0);
                     v0.iter_mut().for_each(|x| *x = -*x);
                 }
                 Some(fixed) => {
@@ -327,7 +355,8 @@ impl RiccatiFactor {
                         }
                         self.rhs_free[i] = -r;
                     }
-                    cholesky_solve(&self.l0_free, &mut self.rhs_free);
+                    simd::forward_subst(simd, &self.l0_free, &mut self.rhs_free);
+                    simd::backward_subst(simd, &self.l0_free, &mut self.rhs_free);
                     v0[f..].copy_from_slice(&self.rhs_free);
                 }
             }
@@ -339,23 +368,48 @@ impl RiccatiFactor {
                 // v_k = k_k + K_k x_k = −L⁻ᵀ(g_k + Y_k x_k).
                 let vk = &mut out.v[k * m..(k + 1) * m];
                 vk.copy_from_slice(&self.kff[k]);
-                gemv_n(vk, 1.0, &self.k[k], xk);
-                backward_subst(&self.l[k], vk);
+                simd::gemv_t_pat(simd, vk, 1.0, &self.yt[k], None, xk);
+                simd::backward_subst(simd, &self.l[k], vk);
                 vk.iter_mut().for_each(|x| *x = -*x);
             }
             let xn = &mut rest[..n];
             xn.copy_from_slice(&dynamics.c[k]);
-            gemv_n(xn, 1.0, &dynamics.a[k], xk);
-            gemv_n(xn, 1.0, &dynamics.bv[k], &out.v[k * m..(k + 1) * m]);
+            simd::gemv_n(simd, xn, 1.0, &dynamics.a[k], xk);
+            simd::gemv_n(simd, xn, 1.0, &dynamics.bv[k], &out.v[k * m..(k + 1) * m]);
         }
         Ok(())
     }
 }
 
-/// `B ← L⁻¹ B` for a lower-triangular `L`.
-fn forward_subst_mat(l: &Dm, b: &mut Dm) {
-    let n = l.rows;
-    for j in 0..b.cols {
-        forward_subst(l, &mut b.data[j * n..(j + 1) * n]);
+/// [`RiccatiFactor::factor`] under one run-time SIMD dispatch.
+struct FactorJob<'a> {
+    f: &'a mut RiccatiFactor,
+    dynamics: &'a LqDynamics,
+    hess: &'a LqHessian,
+}
+
+impl WithSimd for FactorJob<'_> {
+    type Output = Result<(), NotConvex>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
+        self.f.factor_with(simd, self.dynamics, self.hess)
+    }
+}
+
+/// [`RiccatiFactor::solve`] under one run-time SIMD dispatch.
+struct SolveJob<'a> {
+    f: &'a mut RiccatiFactor,
+    dynamics: &'a LqDynamics,
+    lin: &'a LqLinear,
+    x0: &'a [f64],
+    v0_fixed: Option<&'a [f64]>,
+    out: &'a mut Trajectory,
+}
+
+impl WithSimd for SolveJob<'_> {
+    type Output = Result<(), NotConvex>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
+        self.f.solve_with(simd, self.dynamics, self.lin, self.x0, self.v0_fixed, self.out)
     }
 }

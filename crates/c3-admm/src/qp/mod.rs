@@ -15,6 +15,7 @@
 pub(crate) mod bounded;
 pub(crate) mod kkt;
 pub(crate) mod lq;
+mod simd;
 
 use lcs_model::{Dims, Lcs};
 
