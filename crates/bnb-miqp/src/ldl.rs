@@ -187,9 +187,11 @@ impl Ldl {
     pub(crate) fn copy_from(&mut self, other: &Ldl) {
         debug_assert_eq!(self.cap, other.cap);
         let n = other.n;
-        for r in 1..n {
-            let b = r * self.cap;
-            self.l[b..b + r].copy_from_slice(&other.l[b..b + r]);
+        // One contiguous copy of rows 1..n (with the unused tails of the rows) instead of one
+        // short copy per row: B&B saves and restores a factor at every node.
+        if n > 1 {
+            let (b, e) = (self.cap, (n - 1) * self.cap + n - 1);
+            self.l[b..e].copy_from_slice(&other.l[b..e]);
         }
         self.d[..n].copy_from_slice(&other.d[..n]);
         self.n = n;
