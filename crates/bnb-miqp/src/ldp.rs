@@ -258,6 +258,22 @@ impl LdpCore {
         }
     }
 
+    /// Appends row j to the working set W with multiplier `mu` when its column is independent
+    /// of W's; false (W unchanged) when it is dependent.
+    #[inline]
+    fn try_push_row(&mut self, j: usize, mu: f64) -> bool {
+        let n = self.ldl.len();
+        self.fill_kcol(j);
+        let kjj = self.k[j * self.m + j];
+        if !self.ldl.try_append(&self.kcol[..n], kjj, self.dep_tol) {
+            return false;
+        }
+        self.w[n] = j;
+        self.mu[n] = mu;
+        self.pos[j] = n;
+        true
+    }
+
     /// Adds row `j` to the working set starting from a stationary dual-feasible point and
     /// walks to the stationary point of the enlarged set. Returns false if the node is proven
     /// infeasible. A fixed row that is dependent on W and already satisfied is left out
@@ -269,15 +285,10 @@ impl LdpCore {
         let sigma = if fixed && sj > 0.0 { -1.0 } else { 1.0 };
         let mut mu_j = 0.0;
         loop {
-            let n = self.ldl.len();
-            self.fill_kcol(j);
-            let kjj = self.k[j * self.m + j];
-            if self.ldl.try_append(&self.kcol[..n], kjj, self.dep_tol) {
-                self.w[n] = j;
-                self.mu[n] = mu_j;
-                self.pos[j] = n;
+            if self.try_push_row(j, mu_j) {
                 break;
             }
+            let n = self.ldl.len();
             if fixed && sj.abs() <= self.tol && mu_j == 0.0 {
                 return Ok(true);
             }
@@ -375,13 +386,7 @@ impl LdpCore {
         let mut stale = false;
         for j in fixed_rows {
             self.fixed[j] = true;
-            let n = self.ldl.len();
-            self.fill_kcol(j);
-            let kjj = self.k[j * self.m + j];
-            if self.ldl.try_append(&self.kcol[..n], kjj, self.dep_tol) {
-                self.w[n] = j;
-                self.mu[n] = 0.0;
-                self.pos[j] = n;
+            if self.try_push_row(j, 0.0) {
                 stale = true;
                 continue;
             }
@@ -419,13 +424,8 @@ impl LdpCore {
             if j >= self.m || self.pos[j] != NONE || self.fixed[j] || n == self.ldl.capacity() {
                 continue;
             }
-            self.fill_kcol(j);
-            let kjj = self.k[j * self.m + j];
-            if self.ldl.try_append(&self.kcol[..n], kjj, self.dep_tol) {
-                self.w[n] = j;
-                self.mu[n] = 0.0;
-                self.pos[j] = n;
-            }
+            // A dependent row is skipped.
+            self.try_push_row(j, 0.0);
         }
         loop {
             let n = self.ldl.len();
