@@ -616,24 +616,65 @@ impl IpmWorkspace {
         self.last_rd2_user = b.rd2_user;
     }
 
+    /// Scaled identities X₀ = ξI, Z₀ = ηI, x_l = ξ_l·1, z_l = η_l·1, y = 0 (SDPT3's start).
     fn initial_point(&mut self) {
+        if self.settings.scale {
+            self.initial_point_unit_rows();
+        } else {
+            self.initial_point_by_row_norms();
+        }
+        self.xf.fill(0.0);
+        self.y.fill(0.0);
+    }
+
+    /// Rows of unit norm: ξ = max(10, √n, n(1 + maxᵢ|bᵢ|)/2), η = max(10, √n, ‖C‖),
+    /// ξ_l = max(10, 1 + maxᵢ|bᵢ|), η_l = 10.
+    fn initial_point_unit_rows(&mut self) {
         let bmax = self.model.b.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
         for (bw, bm) in self.bw.iter_mut().zip(&self.model.blocks) {
             let n = bm.n as f64;
             let xi = 10.0_f64.max(n.sqrt()).max(n * (1.0 + bmax) / 2.0);
             let eta = 10.0_f64.max(n.sqrt()).max(dense::norm2(&bm.c).sqrt());
-            bw.x.fill(0.0);
-            bw.z.fill(0.0);
-            for i in 0..bm.n {
-                bw.x[(i, i)] = xi;
-                bw.z[(i, i)] = eta;
-            }
+            set_scaled_identity(&mut bw.x, xi);
+            set_scaled_identity(&mut bw.z, eta);
         }
-        let xi = 10.0_f64.max(1.0 + bmax);
-        self.xl.fill(xi);
+        self.xl.fill(10.0_f64.max(1.0 + bmax));
         self.zl.fill(10.0);
-        self.xf.fill(0.0);
-        self.y.fill(0.0);
+    }
+
+    /// Rows as given: each part (PSD block or nonnegative variables, of size n) is sized by
+    /// the rows' norms ‖Aᵢ‖ restricted to it, ξ = max(10, √n, n·maxᵢ (1 + |bᵢ|)/(1 + ‖Aᵢ‖))
+    /// (√n in place of n for the nonnegative part) and η = max(10, √n, 1 + maxᵢ ‖Aᵢ‖,
+    /// 1 + ‖C‖). Dividing by the row norm keeps X₀ at the solution's scale: a big-M row has
+    /// |bᵢ| ≈ ‖Aᵢ‖ ≈ M, and n(1 + M)/2 starts X so large that on the MIQP-based projection
+    /// a third of the iterations only shrank it.
+    fn initial_point_by_row_norms(&mut self) {
+        let m = self.model.m();
+        let nb = self.model.blocks.len();
+        let b = &self.model.b;
+        let sizes = |norm: &dyn Fn(usize) -> f64| {
+            let (mut ratio, mut amax) = (0.0_f64, 0.0_f64);
+            for (i, bi) in b.iter().enumerate().take(m) {
+                let a = norm(i);
+                ratio = ratio.max((1.0 + bi.abs()) / (1.0 + a));
+                amax = amax.max(a);
+            }
+            (ratio, amax)
+        };
+        for (k, (bw, bm)) in self.bw.iter_mut().zip(&self.model.blocks).enumerate() {
+            let n = bm.n as f64;
+            let (ratio, amax) = sizes(&|i| self.model.row_block_norms[i * nb + k]);
+            let xi = 10.0_f64.max(n.sqrt()).max(n * ratio);
+            let cn = dense::norm2(&bm.c).sqrt();
+            let eta = 10.0_f64.max(n.sqrt()).max(1.0 + amax).max(1.0 + cn);
+            set_scaled_identity(&mut bw.x, xi);
+            set_scaled_identity(&mut bw.z, eta);
+        }
+        let n = (self.xl.len() as f64).sqrt();
+        let (ratio, amax) = sizes(&|i| self.model.row_lp_norms[i]);
+        let cn = self.model.c_lp.iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.xl.fill(10.0_f64.max(n).max(n * ratio));
+        self.zl.fill(10.0_f64.max(n).max(1.0 + amax).max(1.0 + cn));
     }
 
     /// Q_b = WᵀXW and P_b = WᵀGW for every block.
@@ -1033,6 +1074,13 @@ impl IpmWorkspace {
 }
 
 /// out = WᵀKW over the block's dictionary (K symmetric), using kw (n × nd) as scratch.
+fn set_scaled_identity(x: &mut Mat<f64>, v: f64) {
+    x.fill(0.0);
+    for i in 0..x.nrows() {
+        x[(i, i)] = v;
+    }
+}
+
 fn gram(bm: &model::BlockModel, k: &Mat<f64>, kw: &mut Mat<f64>, out: &mut Mat<f64>) {
     let nu = bm.n_units();
     let nd = bm.n_dense();

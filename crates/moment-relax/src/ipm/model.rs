@@ -79,6 +79,11 @@ pub(crate) struct Model {
     pub n_user_nonneg: usize,
     /// A user constraint 0 ∈ [l, u] with no coefficients was violated: trivially infeasible.
     pub trivially_infeasible: bool,
+    /// Frobenius norm of every internal row's part in each PSD block (row-major, m × blocks)
+    /// and of its nonnegative part (slack included): the unscaled starting point is sized
+    /// by them.
+    pub row_block_norms: Vec<f64>,
+    pub row_lp_norms: Vec<f64>,
 }
 
 struct DictBuilder {
@@ -145,7 +150,7 @@ impl DictBuilder {
 }
 
 /// A row before indexing: terms, user nonnegative and free coefficients, rhs, origin.
-type RawRow = (Vec<RawTerm>, Vec<(usize, f64)>, Vec<(usize, f64)>, f64, RowOrigin);
+type RawRow = (Vec<RawTerm>, Vec<(usize, f64)>, Vec<(usize, f64)>, f64, RowOrigin, Vec<f64>);
 
 struct RawTerm {
     block: usize,
@@ -209,7 +214,8 @@ impl Model {
             if !lo && !hi {
                 continue;
             }
-            let mut n2: f64 = con.a_blocks.iter().map(frob2_of).sum();
+            let block_n2: Vec<f64> = con.a_blocks.iter().map(frob2_of).collect();
+            let mut n2: f64 = block_n2.iter().sum();
             n2 += con.a_lin.iter().map(|(_, v)| v * v).sum::<f64>();
             if n2 == 0.0 {
                 if (lo && con.lower > 0.0) || (hi && con.upper < 0.0) {
@@ -254,6 +260,7 @@ impl Model {
                     free,
                     rhs / rho,
                     RowOrigin { constraint: ci, scale: rho },
+                    block_n2.iter().map(|v| v.sqrt() / rho).collect(),
                 ));
             }
         }
@@ -277,7 +284,11 @@ impl Model {
         let mut rows = Vec::new();
         let mut lp_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nn];
         let mut free_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); p.n_free];
-        for (r, (mut raw, lin, free, rhs, origin)) in raw_rows.into_iter().enumerate() {
+        let mut row_block_norms = Vec::with_capacity(raw_rows.len() * nb);
+        let mut row_lp_norms = Vec::with_capacity(raw_rows.len());
+        for (r, (mut raw, lin, free, rhs, origin, bn)) in raw_rows.into_iter().enumerate() {
+            row_block_norms.extend_from_slice(&bn);
+            row_lp_norms.push(lin.iter().map(|(_, v)| v * v).sum::<f64>().sqrt());
             raw.sort_by_key(|t| t.block);
             for t in raw {
                 let (mut pi, mut qi) = (index(&t.p, t.block), index(&t.q, t.block));
@@ -302,6 +313,7 @@ impl Model {
         let mut c_lp: Vec<f64> = p.c_lin[..nn].iter().map(|v| v / obj_scale).collect();
         let mut slack_of_row = vec![None; bvec.len()];
         for (row, coef) in lp_extra {
+            row_lp_norms[row] = row_lp_norms[row].hypot(coef);
             slack_of_row[row] = Some(lp_cols.len());
             lp_cols.push(vec![(row, coef)]);
             c_lp.push(0.0);
@@ -322,6 +334,8 @@ impl Model {
             obj_scale,
             n_user_nonneg: nn,
             trivially_infeasible,
+            row_block_norms,
+            row_lp_norms,
         }
     }
 
