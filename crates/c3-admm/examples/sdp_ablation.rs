@@ -76,10 +76,13 @@ struct Config {
 }
 
 fn configs() -> Vec<Config> {
+    // The ladder solves every relaxation whole; the last row is the default's lazy RLT,
+    // cold (a fresh projector per problem, so its working set starts empty every time).
     let t = |per_pair: bool, rlt: bool, bounds: bool, order2: Option<usize>| TightOptions {
         per_pair,
         summed: !per_pair,
         rlt,
+        lazy_rlt: false,
         bounds,
         order2: order2.is_some(),
         order2_max_clique: order2.unwrap_or(DEFAULT_ORDER2_MAX_CLIQUE),
@@ -109,7 +112,7 @@ fn configs() -> Vec<Config> {
             parent: Some(3),
         },
         Config {
-            name: "per-pair + RLT (`sdp-tight` default)",
+            name: "per-pair + RLT, all products",
             tight: t(true, true, false, None),
             parent: Some(1),
         },
@@ -123,10 +126,15 @@ fn configs() -> Vec<Config> {
             tight: t(true, true, false, Some(6)),
             parent: Some(5),
         },
+        Config {
+            name: "per-pair + RLT, lazy (`sdp-tight` default), cold",
+            tight: TightOptions { lazy_rlt: true, ..t(true, true, false, None) },
+            parent: Some(5),
+        },
     ]
 }
 
-/// Index of `sdp-tight`'s default in [`configs`] (the time baseline).
+/// Index of the whole per-pair + RLT relaxation in [`configs`] (the time baseline).
 const DEFAULT_ROW: usize = 5;
 
 struct Summary {

@@ -18,9 +18,18 @@ fn exact(p: &ProjectionProblem) -> f64 {
     support::exact_optimum(p)
 }
 
+/// The order-2 path solves the whole RLT set for its order-1 companion, so the order-1 run
+/// does too (`lazy_rlt` off): the two order-1 bounds then come from the same SDP and agree to
+/// rounding, which the 1e-9 tolerance below relies on (the lazy set's optimum agrees with the
+/// whole set's only to the IPM tolerance, `sdp_lazy_rlt.rs`).
 fn settings(order2: bool, max_clique: usize) -> SdpSettings {
     SdpSettings {
-        tight: TightOptions { order2, order2_max_clique: max_clique, ..TightOptions::default() },
+        tight: TightOptions {
+            order2,
+            order2_max_clique: max_clique,
+            lazy_rlt: false,
+            ..TightOptions::default()
+        },
         ..SdpSettings::default()
     }
 }

@@ -8,7 +8,9 @@
 //!   M(1 − s) ≥ λ ≥ 0 and sᵢ² − sᵢ = 0).
 //! - `sdp-tight` is ours: per-pair λᵢwᵢ = 0, RLT products of every pair of rows of
 //!   {λ ≥ 0, w ≥ 0}, a trust box with its bound products, and partial order-2 moment blocks
-//!   per pair (see [`TightOptions`]).
+//!   per pair (see [`TightOptions`]). The RLT products are generated lazily by default: each
+//!   knot keeps the products that carried weight at its previous projection, and violated
+//!   ones are added until the moment matrix satisfies them all.
 //!
 //! The settings ([`SdpSettings`]) are the `sdp` field of [`crate::C3Options`], so they come
 //! from the same JSON/TOML files as every other C3 setting.
@@ -59,6 +61,35 @@ use round::{ModeRounder, Rounded};
 
 /// An SDP ready to solve, the box point of `sdp-tight`, and what its blocks 1.. are.
 type BuiltSdp = (SdpProblem, Option<Rounded>, Vec<BlockKind>);
+/// `sdp-tight`'s trust box: lo, hi and the caps of the rows w.
+type TrustBox = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// What [`SdpProjection::solve_tight_lazy`] did.
+struct LazySolve {
+    warm: Option<Rounded>,
+    retried: bool,
+    solves: usize,
+    iterations: usize,
+    /// The SDP solved last and its solution.
+    last: Option<(SdpProblem, Option<moment_relax::SdpSolution>)>,
+}
+
+/// aᵀXb for the symmetric X.
+fn bilinear(x: &Mat<f64>, a: &[f64], b: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (j, &bj) in b.iter().enumerate() {
+        if bj != 0.0 {
+            let col = x.col_as_slice(j);
+            s += bj * col.iter().zip(a).map(|(x, a)| x * a).sum::<f64>();
+        }
+    }
+    s
+}
+
+/// ‖X‖_F.
+fn dense_norm(x: &Mat<f64>) -> f64 {
+    (0..x.ncols()).map(|j| x.col_as_slice(j).iter().map(|v| v * v).sum::<f64>()).sum::<f64>().sqrt()
+}
 
 /// Which relaxation an [`SdpProjection`] solves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -96,6 +127,16 @@ pub struct TightOptions {
     /// RLT: L(a·b) ≥ 0 for every pair of distinct rows a, b of {λ ≥ 0, w ≥ 0}
     /// (n_λ(2n_λ − 1) − n_λ products). Default true.
     pub rlt: bool,
+    /// Generate the RLT products as needed instead of all at once: solve with a working set
+    /// (the products whose multipliers were nonzero at this knot's previous projection;
+    /// none at the first), add every product the moment matrix violates, and re-solve
+    /// until none is violated (relative tolerance [`LAZY_RLT_TOL`]); after
+    /// [`MAX_LAZY_RLT_ROUNDS`] solves the full set is solved instead. The answer is then the
+    /// full relaxation's up to that tolerance (its optimum satisfies every product), and the
+    /// bound is certified for whichever SDP was solved last, so it is valid either way.
+    /// Ignored with `order2`. Default true: on pivoting most products are inactive, and a
+    /// Schur complement over the working set costs a fraction of the full one's.
+    pub lazy_rlt: bool,
     /// The trust box lo ≤ δ ≤ hi around z from a cheap feasible point (the target's own
     /// mode, rounded), with the bound products (hiⱼ − δⱼ)(δⱼ − loⱼ) ≥ 0 and the row caps
     /// wᵢ(w_hiᵢ − wᵢ) ≥ 0. Cuts off no optimum (see the module doc). Default false: on
@@ -132,12 +173,23 @@ impl Default for TightOptions {
             per_pair: true,
             summed: false,
             rlt: true,
+            lazy_rlt: true,
             bounds: false,
             order2: false,
             order2_max_clique: DEFAULT_ORDER2_MAX_CLIQUE,
         }
     }
 }
+
+/// Relative violation above which [`TightOptions::lazy_rlt`] adds an RLT product to the
+/// working set: L(a·b) < −tol·‖â‖‖b̂‖·‖X‖_F for the lifted forms â = (a₀, a) and the moment
+/// matrix X.
+pub const LAZY_RLT_TOL: f64 = 1e-9;
+/// SDP solves of [`TightOptions::lazy_rlt`] after which the full RLT set is solved instead.
+pub const MAX_LAZY_RLT_ROUNDS: usize = 4;
+/// Multipliers of at least this fraction of the largest RLT multiplier keep their product in
+/// the working set for the next projection of the knot.
+const LAZY_RLT_KEEP: f64 = 1e-6;
 
 /// Default relative-rank tolerance of the moment block (MultivariateMoments' default).
 pub const DEFAULT_RANK_TOL: f64 = 1e-6;
@@ -312,8 +364,11 @@ pub struct SdpProjectionReport {
     pub eig_ratio: Option<f64>,
     /// The solver's relative residuals (Rp, Rd, Rg: Rg is its primal–dual gap).
     pub residuals: Residuals,
-    /// Interior-point iterations.
+    /// Interior-point iterations, summed over all SDP solves of this projection.
     pub ipm_iterations: usize,
+    /// SDPs solved: 1, or more with `sdp-tight`'s lazy RLT rounds (and its order-1 companion
+    /// of the partial order-2 SDP), counting the IPM retries.
+    pub sdp_solves: usize,
     /// True when the first solve failed and the retry with the IPM's row scaling toggled
     /// produced this solution.
     pub ipm_retried: bool,
@@ -349,6 +404,8 @@ pub struct SdpProjection {
     base: Option<(Relaxation, SdpProblem)>,
     u_inv_diag: Vec<f64>,
     rounder: ModeRounder,
+    /// `sdp-tight`'s lazy RLT working set (over `relax::rlt_pairs`), kept between calls.
+    rlt_active: Vec<bool>,
     last: Option<SdpProjectionReport>,
 }
 
@@ -399,7 +456,17 @@ impl SdpProjection {
             settings.max_mode_qps,
             settings.exact_fallback,
         );
-        Ok(Self { setup, kind, settings, layout, base, u_inv_diag, rounder, last: None })
+        Ok(Self {
+            setup,
+            kind,
+            settings,
+            layout,
+            base,
+            u_inv_diag,
+            rounder,
+            rlt_active: Vec::new(),
+            last: None,
+        })
     }
 
     /// Which relaxation this solves.
@@ -465,33 +532,124 @@ impl SdpProjection {
         z: &[f64],
         order2: bool,
     ) -> Result<(Relaxation, Option<Rounded>), String> {
-        let t = self.settings.tight.clone();
+        let (boxed, warm) = self.tight_box(z)?;
+        let (relaxation, _) = self.tight_build(z, boxed.as_ref(), order2, None)?;
+        Ok((relaxation, warm))
+    }
+
+    /// `sdp-tight`'s trust box (lo, hi, row caps) and the feasible point it comes from, when
+    /// `bounds` is on.
+    fn tight_box(&mut self, z: &[f64]) -> Result<(Option<TrustBox>, Option<Rounded>), String> {
+        if !self.settings.tight.bounds {
+            return Ok((None, None));
+        }
         let nl = self.setup.dims.n_lambda;
         let n_x = self.setup.dims.n_x;
-        let mut warm = None;
-        let boxed = if t.bounds {
-            let cand = self.rounder.mode_of(&self.setup, z);
-            let r = self
-                .rounder
-                .round(z, &[cand])
-                .ok_or("no complementary point found for the trust box")?;
-            let (lo, hi) = bound::trust_box(z, &self.u_inv_diag, r.objective, n_x..n_x + nl);
-            let w_hi = self.row_caps(&lo, &hi);
-            warm = Some(r);
-            Some((lo, hi, w_hi))
-        } else {
-            None
-        };
+        let cand = self.rounder.mode_of(&self.setup, z);
+        let r = self
+            .rounder
+            .round(z, &[cand])
+            .ok_or("no complementary point found for the trust box")?;
+        let (lo, hi) = bound::trust_box(z, &self.u_inv_diag, r.objective, n_x..n_x + nl);
+        let w_hi = self.row_caps(&lo, &hi);
+        Ok((Some((lo, hi, w_hi)), Some(r)))
+    }
+
+    /// `sdp-tight`'s relaxation with the given box, order-2 blocks on or off and the RLT
+    /// products of `rlt_mask` (all with `None`), and each product's constraint index.
+    fn tight_build(
+        &self,
+        z: &[f64],
+        boxed: Option<&TrustBox>,
+        order2: bool,
+        rlt_mask: Option<&[bool]>,
+    ) -> Result<(Relaxation, Vec<Option<usize>>), String> {
+        let t = &self.settings.tight;
         let parts = TightParts {
             per_pair: t.per_pair,
             summed: t.summed,
             rlt: t.rlt,
-            bounds: boxed.as_ref().map(|(l, h, w)| (l.as_slice(), h.as_slice(), w.as_slice())),
+            rlt_mask,
+            bounds: boxed.map(|(l, h, w)| (l.as_slice(), h.as_slice(), w.as_slice())),
             order2: order2.then_some(t.order2_max_clique),
         };
-        let relaxation =
-            relax::tight_relaxation(&self.setup, z, &parts).map_err(|e| e.to_string())?;
-        Ok((relaxation, warm))
+        relax::tight_relaxation(&self.setup, z, &parts).map_err(|e| e.to_string())
+    }
+
+    /// Whether this projection generates `sdp-tight`'s RLT products lazily.
+    fn lazy_rlt(&self) -> bool {
+        let t = &self.settings.tight;
+        self.kind == SdpRelaxationKind::Tight && t.rlt && t.lazy_rlt && !t.order2
+    }
+
+    /// `sdp-tight` with lazy RLT products ([`TightOptions::lazy_rlt`]): the SDP solved last,
+    /// its solution, the box point, and (retried, solves, iterations) of all solves.
+    fn solve_tight_lazy(&mut self, z: &[f64]) -> Result<LazySolve, String> {
+        let nl = self.setup.dims.n_lambda;
+        let pairs = relax::rlt_pairs(nl, self.settings.tight.per_pair);
+        if self.rlt_active.len() != pairs.len() {
+            self.rlt_active = vec![false; pairs.len()];
+        }
+        let lifted: Vec<Vec<f64>> = relax::tight_rows(&self.setup)
+            .into_iter()
+            .map(|r| std::iter::once(r.constant).chain(r.coeffs).collect())
+            .collect();
+        let norms: Vec<f64> =
+            lifted.iter().map(|v| v.iter().map(|a| a * a).sum::<f64>().sqrt()).collect();
+        let (boxed, warm) = self.tight_box(z)?;
+        let mut mask = self.rlt_active.clone();
+        let mut out = LazySolve { warm, retried: false, solves: 0, iterations: 0, last: None };
+        loop {
+            let (relaxation, index) = self.tight_build(z, boxed.as_ref(), false, Some(&mask))?;
+            let sdp = relaxation.sdp().clone();
+            let (sol, retried) = self.solve_sdp(&sdp);
+            out.solves += 1 + usize::from(retried);
+            out.iterations += sol.as_ref().map_or(0, |s| s.iterations);
+            out.retried |= retried;
+            let full = mask.iter().all(|&b| b);
+            let usable = sol
+                .as_ref()
+                .filter(|s| matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate));
+            let Some(s) = usable else {
+                if full {
+                    out.last = Some((sdp, sol));
+                    return Ok(out);
+                }
+                // A failed subset solve says nothing about the products: solve them all.
+                mask.fill(true);
+                continue;
+            };
+            let x = &s.x_blocks[0];
+            let xn = dense_norm(x).max(1.0);
+            let mut added = false;
+            for (k, &(a, b)) in pairs.iter().enumerate() {
+                if mask[k] {
+                    continue;
+                }
+                let v = bilinear(x, &lifted[a], &lifted[b]);
+                if v < -LAZY_RLT_TOL * norms[a] * norms[b] * xn {
+                    mask[k] = true;
+                    added = true;
+                }
+            }
+            if !added {
+                // The working set for the next call: the products that carry weight now.
+                let ymax = index
+                    .iter()
+                    .flatten()
+                    .fold(0.0_f64, |m, &i| m.max(s.y.get(i).map_or(0.0, |y| y.abs())));
+                for (k, keep) in self.rlt_active.iter_mut().enumerate() {
+                    *keep = index[k]
+                        .and_then(|i| s.y.get(i))
+                        .is_some_and(|y| y.abs() > LAZY_RLT_KEEP * ymax);
+                }
+                out.last = Some((sdp, sol));
+                return Ok(out);
+            }
+            if out.solves >= MAX_LAZY_RLT_ROUNDS {
+                mask.fill(true);
+            }
+        }
     }
 
     /// Upper bounds of wᵢ over the box (interval arithmetic), clipped at 0 from below.
@@ -565,6 +723,7 @@ impl SdpProjection {
             eig_ratio: None,
             residuals: Residuals::default(),
             ipm_iterations: 0,
+            sdp_solves: 0,
             ipm_retried: false,
             sdp_size: (0, 0),
             svd: None,
@@ -579,45 +738,60 @@ impl SdpProjection {
             return rep;
         };
         let ts = Instant::now();
-        let built = self.sdp_for(&z);
-        let (sdp, warm, bases) = match built {
-            Ok(b) => b,
-            Err(_) => {
-                // Only sdp-tight can fail here: no complementary point for the box, i.e.
-                // the exact B&B (if enabled) found none either.
-                rep.status = if self.rounder.exact_proved_infeasible() {
-                    ProjectionStatus::Infeasible
-                } else {
-                    ProjectionStatus::Failed
-                };
-                rep.time_s = t0.elapsed().as_secs_f64();
+        // The box point can be missing only for sdp-tight with bounds: no complementary
+        // point for the box, i.e. the exact B&B (if enabled) found none either.
+        let no_box = |rep: &mut SdpProjectionReport, rounder: &ModeRounder| {
+            rep.status = if rounder.exact_proved_infeasible() {
+                ProjectionStatus::Infeasible
+            } else {
+                ProjectionStatus::Failed
+            };
+            rep.time_s = t0.elapsed().as_secs_f64();
+        };
+        let mut lazy_counts = None;
+        let (sdp, warm, bases, order1, sol) = if self.lazy_rlt() {
+            let Ok(LazySolve { warm, retried, solves, iterations, last: Some((sdp, sol)) }) =
+                self.solve_tight_lazy(&z)
+            else {
+                no_box(&mut rep, &self.rounder);
                 return rep;
-            }
-        };
-        rep.sdp_size = (sdp.blocks[0], sdp.constraints.len());
-        // With partial order-2 blocks the order-1 relaxation is solved too: both bounds are
-        // certified and the larger is reported, because the larger SDP's IPM solution is less
-        // exact and its bound can come out below order 1's by ~1e-6 (relative).
-        let order1 = if bases.is_empty() {
-            None
+            };
+            rep.ipm_retried = retried;
+            lazy_counts = Some((solves, iterations));
+            rep.sdp_size = (sdp.blocks[0], sdp.constraints.len());
+            (sdp, warm, Vec::new(), None, sol)
         } else {
-            self.tight_relaxation_with(&z, false).ok().map(|(r, _)| {
-                let sdp1 = r.sdp().clone();
-                let (sol1, _) = self.solve_sdp(&sdp1);
-                (sdp1, sol1)
-            })
+            let Ok((sdp, warm, bases)) = self.sdp_for(&z) else {
+                no_box(&mut rep, &self.rounder);
+                return rep;
+            };
+            rep.sdp_size = (sdp.blocks[0], sdp.constraints.len());
+            // With partial order-2 blocks the order-1 relaxation is solved too: both bounds
+            // are certified and the larger is reported, because the larger SDP's IPM solution
+            // is less exact and its bound can come out below order 1's by ~1e-6 (relative).
+            let order1 = if bases.is_empty() {
+                None
+            } else {
+                self.tight_relaxation_with(&z, false).ok().map(|(r, _)| {
+                    let sdp1 = r.sdp().clone();
+                    let (sol1, _) = self.solve_sdp(&sdp1);
+                    (sdp1, sol1)
+                })
+            };
+            let (mut sol, retried) = self.solve_sdp(&sdp);
+            rep.ipm_retried = retried;
+            rep.sdp_solves = 1 + usize::from(retried) + usize::from(order1.is_some());
+            if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)
+                && let Some((sdp1, sol1)) = order1.as_ref()
+                && sol1.as_ref().is_some_and(|s| s.status != SdpStatus::Failed)
+            {
+                // The order-2 solve failed: fall back to the order-1 solution for the
+                // rounding and the report (its bound is computed below in any case).
+                sol = sol1.clone();
+                rep.sdp_size = (sdp1.blocks[0], sdp1.constraints.len());
+            }
+            (sdp, warm, bases, order1, sol)
         };
-        let (mut sol, retried) = self.solve_sdp(&sdp);
-        rep.ipm_retried = retried;
-        if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)
-            && let Some((sdp1, sol1)) = order1.as_ref()
-            && sol1.as_ref().is_some_and(|s| s.status != SdpStatus::Failed)
-        {
-            // The order-2 solve failed: fall back to the order-1 solution for the rounding
-            // and the report (its bound is computed below in any case).
-            sol = sol1.clone();
-            rep.sdp_size = (sdp1.blocks[0], sdp1.constraints.len());
-        }
         rep.sdp_time_s = ts.elapsed().as_secs_f64();
 
         let off = self.layout.offset;
@@ -629,6 +803,10 @@ impl SdpProjection {
             rep.sdp_dual = sol.dual_objective;
             rep.residuals = sol.residuals;
             rep.ipm_iterations = sol.iterations;
+            if let Some((solves, iterations)) = lazy_counts {
+                rep.sdp_solves = solves;
+                rep.ipm_iterations = iterations;
+            }
             if matches!(sol.status, SdpStatus::Optimal | SdpStatus::Inaccurate) {
                 spectrum = bound::moment_spectrum(&sol.x_blocks[0], self.settings.rank_tol);
             }
@@ -754,6 +932,40 @@ impl Projection for SdpProjection {
         st.time_s = rep.time_s;
         self.last = Some(rep);
         st
+    }
+
+    fn reset_warm_start(&mut self) {
+        self.rlt_active.fill(false);
+    }
+
+    /// Rebuilds the projection for `setup` and keeps only `sdp-tight`'s lazy RLT working
+    /// set (the products that carried weight at this knot before the LCS changed). That set
+    /// changes the number of SDP solves, and the answer only within the IPM's tolerance:
+    /// the final SDP's optimum satisfies every RLT product either way.
+    fn update_setup(&mut self, setup: &ProjectionSetup) -> Result<bool, C3Error> {
+        let mut fresh = Self::new(setup.clone(), self.kind, self.settings.clone())?;
+        fresh.rlt_active = std::mem::take(&mut self.rlt_active);
+        *self = fresh;
+        Ok(true)
+    }
+
+    /// Copies the leader's freshly updated data (same setup), keeping this knot's working set.
+    fn update_like(&mut self, leader: &dyn Projection) -> bool {
+        let Some(leader) = leader.as_any().and_then(|a| a.downcast_ref::<SdpProjection>()) else {
+            return false;
+        };
+        if leader.kind != self.kind || leader.settings != self.settings {
+            return false;
+        }
+        let active = std::mem::take(&mut self.rlt_active);
+        *self = leader.clone();
+        self.rlt_active = active;
+        self.last = None;
+        true
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
     }
 
     fn boxed_clone(&self) -> Option<Box<dyn Projection>> {

@@ -140,6 +140,9 @@ pub(crate) struct TightParts<'a> {
     pub(crate) per_pair: bool,
     pub(crate) summed: bool,
     pub(crate) rlt: bool,
+    /// With `rlt`: `Some(mask)` adds only the products k of [`rlt_pairs`] with `mask[k]`;
+    /// `None` adds all of them.
+    pub(crate) rlt_mask: Option<&'a [bool]>,
     /// `Some((lo, hi, w_hi))` adds the box lo ≤ δ ≤ hi with its bound products
     /// (hiⱼ − δⱼ)(δⱼ − loⱼ) ≥ 0 and the row-cap products wᵢ(w_hiᵢ − wᵢ) ≥ 0.
     pub(crate) bounds: Option<(&'a [f64], &'a [f64], &'a [f64])>,
@@ -207,21 +210,45 @@ fn add_order2_block(
     Ok(())
 }
 
+/// The nonnegative rows of `sdp-tight`: w₁..w_{n_λ}, then λ₁..λ_{n_λ}.
+pub(crate) fn tight_rows(setup: &ProjectionSetup) -> Vec<AffineForm> {
+    let layout = Layout { dims: setup.dims, offset: 0 };
+    let nl = setup.dims.n_lambda;
+    (0..nl)
+        .map(|i| slack_form(setup, layout, i))
+        .chain((0..nl).map(|i| lambda_form(layout, i)))
+        .collect()
+}
+
+/// The RLT products of `sdp-tight`, as pairs (a, b), a < b, of indices into
+/// [`tight_rows`]: every pair of distinct rows except the complementary ones (a, a + n_λ),
+/// which are already equalities when `per_pair` is on (≥ 0 is implied by the RLT itself
+/// otherwise, so they are kept then).
+pub(crate) fn rlt_pairs(nl: usize, per_pair: bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::with_capacity(nl * (2 * nl - 1));
+    for a in 0..2 * nl {
+        for b in a + 1..2 * nl {
+            if !(per_pair && a < nl && b == a + nl) {
+                out.push((a, b));
+            }
+        }
+    }
+    out
+}
+
 /// `sdp-tight`: the rows of Proposition 1 with per-pair equalities λᵢwᵢ = 0 instead of (or
-/// besides) the summed one, RLT products of every pair of rows from {λ ≥ 0, w ≥ 0}, and the
-/// trust-box bounds with their products.
+/// besides) the summed one, RLT products of pairs of rows from {λ ≥ 0, w ≥ 0} (all, or the
+/// subset `parts.rlt_mask`), and the trust-box bounds with their products. Also returns,
+/// for each product of [`rlt_pairs`], the index of its constraint in the emitted SDP.
 pub(crate) fn tight_relaxation(
     setup: &ProjectionSetup,
     z: &[f64],
     parts: &TightParts<'_>,
-) -> Result<Relaxation, RelaxError> {
+) -> Result<(Relaxation, Vec<Option<usize>>), RelaxError> {
     let layout = Layout { dims: setup.dims, offset: 0 };
     let nl = setup.dims.n_lambda;
     let mut pop = Pop::new(layout.n(), objective(setup, layout, z));
-    let rows: Vec<AffineForm> = (0..nl)
-        .map(|i| slack_form(setup, layout, i))
-        .chain((0..nl).map(|i| lambda_form(layout, i)))
-        .collect();
+    let rows = tight_rows(setup);
     for r in &rows {
         pop = pop.inequality(r.to_polynomial());
     }
@@ -244,16 +271,18 @@ pub(crate) fn tight_relaxation(
             relax.add_affine_product(&rows[nl + i], &rows[i], 0.0, 0.0)?;
         }
     }
+    let pairs = rlt_pairs(nl, parts.per_pair);
+    let mut rlt_index = vec![None; pairs.len()];
     if parts.rlt {
-        // Every pair of distinct rows except the complementary ones (already equalities
-        // when per-pair is on; ≥ 0 is implied by the RLT itself otherwise, so keep it then).
-        for a in 0..rows.len() {
-            for b in a + 1..rows.len() {
-                let complementary = b == a + nl && a < nl;
-                if complementary && parts.per_pair {
-                    continue;
-                }
-                relax.add_affine_product(&rows[a], &rows[b], 0.0, f64::INFINITY)?;
+        for (k, &(a, b)) in pairs.iter().enumerate() {
+            if parts.rlt_mask.is_some_and(|m| !m.get(k).copied().unwrap_or(false)) {
+                continue;
+            }
+            let at = relax.sdp().constraints.len();
+            relax.add_affine_product(&rows[a], &rows[b], 0.0, f64::INFINITY)?;
+            // At order 1 one product is one constraint, appended.
+            if relax.sdp().constraints.len() == at + 1 {
+                rlt_index[k] = Some(at);
             }
         }
     }
@@ -275,7 +304,7 @@ pub(crate) fn tight_relaxation(
             }
         }
     }
-    Ok(relax)
+    Ok((relax, rlt_index))
 }
 
 fn neg(v: &[f64]) -> Vec<f64> {
