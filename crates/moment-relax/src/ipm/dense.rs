@@ -132,6 +132,46 @@ pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> boo
     ok && (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
 }
 
+/// Whether x + α·dx is positive definite (a Cholesky attempt in `s.tmp`).
+fn pd_along(x: &Mat<f64>, dx: &Mat<f64>, alpha: f64, s: &mut Scratch) -> bool {
+    let n = x.nrows();
+    let mut t = s.tmp.as_mut().submatrix_mut(0, 0, n, n);
+    for j in 0..n {
+        let (xc, dc) = (x.col_as_slice(j), dx.col_as_slice(j));
+        for i in j..n {
+            t[(i, j)] = xc[i] + alpha * dc[i];
+        }
+    }
+    cholesky_in_place(
+        t,
+        LltRegularization::default(),
+        Par::Seq,
+        MemStack::new(&mut s.buf),
+        Default::default(),
+    )
+    .is_ok()
+}
+
+/// A lower bound on the largest α ≤ cap with x + α·dx ≻ 0, within cap/2^levels: bisection on
+/// Cholesky attempts (n³/3 each), for steps whose length only steers a heuristic.
+pub(crate) fn max_step_coarse(
+    x: &Mat<f64>,
+    dx: &Mat<f64>,
+    s: &mut Scratch,
+    cap: f64,
+    levels: usize,
+) -> f64 {
+    if x.nrows() == 0 || pd_along(x, dx, cap, s) {
+        return cap;
+    }
+    let (mut lo, mut hi) = (0.0, cap);
+    for _ in 0..levels {
+        let mid = 0.5 * (lo + hi);
+        if pd_along(x, dx, mid, s) { lo = mid } else { hi = mid }
+    }
+    lo
+}
+
 /// linv = L⁻¹ for a lower-triangular L (forward substitution on the identity, n³/6 flops,
 /// down contiguous columns).
 pub(crate) fn lower_inverse(l: &Mat<f64>, linv: &mut Mat<f64>) {

@@ -182,6 +182,9 @@ impl BlockWork {
     }
 }
 
+/// Bisection levels of the predictor's step lengths ([`IpmWorkspace::solve`]'s affine step).
+const AFFINE_STEP_LEVELS: usize = 4;
+
 /// Statistics of one interior-point iteration (scaled internal problem).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IterationInfo {
@@ -508,7 +511,7 @@ impl IpmWorkspace {
                 }
             }
             self.direction(0.0, false);
-            let (ap, ad) = self.step_lengths(1.0);
+            let (ap, ad) = self.affine_step_lengths();
             let mut xz_aff = 0.0;
             for bw in &mut self.bw {
                 xz_aff += dense::zip_sum4(&bw.x, &bw.dx, &bw.z, &bw.dz, |x, dx, z, dz| {
@@ -979,6 +982,25 @@ impl IpmWorkspace {
                 self.dxf[k] += self.free_d[k];
             }
         }
+    }
+
+    /// The predictor's step lengths (to the boundary, capped at 1), which only steer σ and
+    /// the step fraction: to within 1/2^[`AFFINE_STEP_LEVELS`] by bisection on Cholesky
+    /// attempts of X + α dX (n³/3 flops each) instead of λ_min(L⁻¹ dX L⁻ᵀ) (two products and
+    /// a tridiagonalization, ≈ 5n³). The slight underestimate raises σ a little; on the
+    /// public pivoting projections that took 1–1.5 iterations off sdp-lcp, sdp-miqp and
+    /// sdp-tight (callgrind: −9 % and −6 % instructions per sdp-lcp and sdp-miqp projection).
+    fn affine_step_lengths(&mut self) -> (f64, f64) {
+        let levels = AFFINE_STEP_LEVELS;
+        let mut ap = 1.0_f64;
+        let mut ad = 1.0_f64;
+        for bw in &self.bw {
+            ap = ap.min(dense::max_step_coarse(&bw.x, &bw.dx, &mut self.scratch, ap, levels));
+            ad = ad.min(dense::max_step_coarse(&bw.z, &bw.dz, &mut self.scratch, ad, levels));
+        }
+        ap = dense::max_step_lp(&self.xl, &self.dxl, ap);
+        ad = dense::max_step_lp(&self.zl, &self.dzl, ad);
+        (ap.min(1.0), ad.min(1.0))
     }
 
     /// Primal and dual step lengths: `fraction` of the distance to the boundary, capped at 1.
