@@ -189,7 +189,7 @@ pub const LAZY_RLT_TOL: f64 = 1e-9;
 pub const MAX_LAZY_RLT_ROUNDS: usize = 4;
 /// Multipliers of at least this fraction of the largest RLT multiplier keep their product in
 /// the working set for the next projection of the knot.
-const LAZY_RLT_KEEP: f64 = 1e-6;
+const LAZY_RLT_KEEP: f64 = 1e-5;
 
 /// Default relative-rank tolerance of the moment block (MultivariateMoments' default).
 pub const DEFAULT_RANK_TOL: f64 = 1e-6;
