@@ -132,7 +132,8 @@ pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> boo
     ok && (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
 }
 
-/// Whether x + α·dx is positive definite (a Cholesky attempt in `s.tmp`).
+/// Whether x + α·dx is positive definite (a Cholesky attempt in `s.tmp`; at n ≤ 40 faer's
+/// factorization took fewer instructions than the Schur complement's kernel of `flat`).
 fn pd_along(x: &Mat<f64>, dx: &Mat<f64>, alpha: f64, s: &mut Scratch) -> bool {
     let n = x.nrows();
     let mut t = s.tmp.as_mut().submatrix_mut(0, 0, n, n);
@@ -516,6 +517,66 @@ mod tests {
             });
             let lb = lower_bound_of(&a);
             assert!((-1.0 - 1e-6..=-1.0 + 1e-10).contains(&lb), "n {n} mult {mult}: {lb}");
+        }
+    }
+
+    /// The coarse step is a lower bound on the exact step to the boundary of X + α dX ⪰ 0,
+    /// at most cap/2^levels below it (the bisection's invariant: lo feasible, hi not).
+    #[test]
+    fn coarse_step_brackets_the_exact_step() {
+        let mut seed = 5u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for n in [1, 2, 5, 25, 35] {
+            for trial in 0..6 {
+                let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+                let x = Mat::<f64>::from_fn(n, n, |i, j| {
+                    (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
+                        + if i == j { 0.1 } else { 0.0 }
+                });
+                let h = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+                // Larger trials push dX towards the boundary within α < 1.
+                let amp = 0.5 * (1 + trial) as f64 * n as f64;
+                let dx = Mat::<f64>::from_fn(n, n, |i, j| amp * (h[(i, j)] + h[(j, i)]));
+                let mut s = Scratch::new(n, 1);
+                let mut l = Mat::<f64>::zeros(n, n);
+                assert!(cholesky(&x, &mut l, &mut s));
+                let mut linv = Mat::<f64>::zeros(n, n);
+                lower_inverse(&l, &mut linv);
+                let exact = max_step(&linv, &dx, &mut s, 1.0);
+                for levels in [1, 4, 8] {
+                    let lo = max_step_coarse(&x, &dx, &mut s, 1.0, levels);
+                    let width = 1.0 / f64::powi(2.0, levels as i32);
+                    assert!(lo <= exact * (1.0 + 1e-9), "n {n}: {lo} above {exact}");
+                    assert!(lo >= exact - width - 1e-9, "n {n} levels {levels}: {lo} vs {exact}");
+                }
+            }
+        }
+    }
+
+    /// The Cholesky test agrees with the sign of λ_min.
+    #[test]
+    fn positive_definite_test_matches_the_spectrum() {
+        let mut seed = 13u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for n in [1, 3, 4, 9, 25, 35] {
+            for shift in [-0.5, -0.05, 0.05, 0.5] {
+                let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+                let a = Mat::<f64>::from_fn(n, n, |i, j| g[(i, j)] + g[(j, i)]);
+                let lmin = a.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()[0];
+                // Shift the spectrum so that λ_min = shift.
+                let b = Mat::<f64>::from_fn(n, n, |i, j| {
+                    a[(i, j)] + if i == j { shift - lmin } else { 0.0 }
+                });
+                let mut s = Scratch::new(n, 1);
+                let pd = pd_along(&b, &Mat::<f64>::zeros(n, n), 0.0, &mut s);
+                assert_eq!(pd, shift > 0.0, "n {n}, λ_min {shift}");
+            }
         }
     }
 }
