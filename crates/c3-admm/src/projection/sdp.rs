@@ -402,6 +402,10 @@ pub struct SdpProjection {
     /// For `sdp-lcp` and `sdp-miqp` the constraints do not depend on z: the relaxation is
     /// built once (with z = 0) and only C is re-lifted per target.
     base: Option<(Relaxation, SdpProblem)>,
+    /// For `sdp-tight` with lazy RLT and no box: the relaxation with every product, built
+    /// once (z = 0), that each solve filters to its working set, and each product's
+    /// constraint index in it.
+    tight_base: Option<(Relaxation, SdpProblem, Vec<Option<usize>>)>,
     u_inv_diag: Vec<f64>,
     rounder: ModeRounder,
     /// `sdp-tight`'s lazy RLT working set (over `relax::rlt_pairs`), kept between calls.
@@ -449,6 +453,24 @@ impl SdpProjection {
             Ok::<_, C3Error>((r, sdp))
         })
         .transpose()?;
+        let t = &settings.tight;
+        let tight_base =
+            if kind == SdpRelaxationKind::Tight && t.rlt && t.lazy_rlt && !t.order2 && !t.bounds {
+                let parts = TightParts {
+                    per_pair: t.per_pair,
+                    summed: t.summed,
+                    rlt: true,
+                    rlt_mask: None,
+                    bounds: None,
+                    order2: None,
+                };
+                let (r, index) = relax::tight_relaxation(&setup, &zero, &parts)
+                    .map_err(|e| setup_error(kind, e))?;
+                let sdp = r.sdp().clone();
+                Some((r, sdp, index))
+            } else {
+                None
+            };
         let rounder = ModeRounder::new(
             &setup,
             settings.feas_tol,
@@ -462,6 +484,7 @@ impl SdpProjection {
             settings,
             layout,
             base,
+            tight_base,
             u_inv_diag,
             rounder,
             rlt_active: Vec::new(),
@@ -600,8 +623,13 @@ impl SdpProjection {
         let mut mask = self.rlt_active.clone();
         let mut out = LazySolve { warm, retried: false, solves: 0, iterations: 0, last: None };
         loop {
-            let (relaxation, index) = self.tight_build(z, boxed.as_ref(), false, Some(&mask))?;
-            let sdp = relaxation.sdp().clone();
+            let (sdp, index) = match (&self.tight_base, &boxed) {
+                (Some(base), None) => self.tight_subset(base, z, &mask)?,
+                _ => {
+                    let (r, index) = self.tight_build(z, boxed.as_ref(), false, Some(&mask))?;
+                    (r.sdp().clone(), index)
+                }
+            };
             let (sol, retried) = self.solve_sdp(&sdp);
             out.solves += 1 + usize::from(retried);
             out.iterations += sol.as_ref().map_or(0, |s| s.iterations);
@@ -650,6 +678,50 @@ impl SdpProjection {
                 mask.fill(true);
             }
         }
+    }
+
+    /// The whole-RLT base SDP filtered to the products of `mask`, with C lifted for `z`
+    /// (the same SDP that [`Self::tight_build`] emits, without redoing its symbolic work), and
+    /// each product's constraint index in it.
+    fn tight_subset(
+        &self,
+        base: &(Relaxation, SdpProblem, Vec<Option<usize>>),
+        z: &[f64],
+        mask: &[bool],
+    ) -> Result<(SdpProblem, Vec<Option<usize>>), String> {
+        let (relaxation, whole, index) = base;
+        let objective = relax::objective(&self.setup, self.layout, z);
+        let (mut c, c0) = relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
+        c.add_entry(0, 0, c0);
+        let mut keep = vec![true; whole.constraints.len()];
+        for (k, i) in index.iter().enumerate() {
+            if let Some(i) = *i
+                && !mask.get(k).copied().unwrap_or(false)
+            {
+                keep[i] = false;
+            }
+        }
+        let mut position = vec![None; keep.len()];
+        let mut constraints = Vec::with_capacity(keep.len());
+        for (i, con) in whole.constraints.iter().enumerate() {
+            if keep[i] {
+                position[i] = Some(constraints.len());
+                constraints.push(con.clone());
+            }
+        }
+        let mut c_blocks = whole.c_blocks.clone();
+        c_blocks[0] = c;
+        let sdp = SdpProblem {
+            blocks: whole.blocks.clone(),
+            n_nonneg: whole.n_nonneg,
+            n_free: whole.n_free,
+            c_blocks,
+            c_lin: whole.c_lin.clone(),
+            offset: whole.offset,
+            constraints,
+        };
+        let index = index.iter().map(|i| i.and_then(|i| position[i])).collect();
+        Ok((sdp, index))
     }
 
     /// Upper bounds of wᵢ over the box (interval arithmetic), clipped at 0 from below.
