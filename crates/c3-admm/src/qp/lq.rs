@@ -29,8 +29,9 @@ use crate::dense::{ColPattern, Dm};
 
 /// Dynamics `x_{k+1} = A_k x_k + B̄_k v_k + c_k` for k = 0..N−1.
 ///
-/// The column patterns of A_k and B̄_k (mostly zeros for an LCS) are kept next to them:
-/// whoever changes `a` or `bv` calls [`refresh_patterns`](Self::refresh_patterns).
+/// The column patterns of A_k and B̄_k (mostly zeros for an LCS) and the stacked transpose
+/// `[B̄_k A_k]ᵀ` that the factorization multiplies by are kept next to them: whoever changes
+/// `a` or `bv` calls [`refresh_patterns`](Self::refresh_patterns).
 #[derive(Debug, Clone)]
 pub(crate) struct LqDynamics {
     pub(crate) a: Vec<Dm>,
@@ -38,23 +39,49 @@ pub(crate) struct LqDynamics {
     pub(crate) c: Vec<Vec<f64>>,
     a_pat: Vec<ColPattern>,
     bv_pat: Vec<ColPattern>,
+    /// `M_kᵀ` for M_k = [B̄_k A_k] (n × (m + n)), column-major with the padded column
+    /// stride [`padded`]`(m + n)`, zeros in the padding rows: column l is row l of M_k.
+    mt: Vec<Vec<f64>>,
+}
+
+/// `len` rounded up to a whole number of 4-lane vectors: the stride of the factorization's
+/// buffers, so that their column updates have no scalar tails (the padding stays zero).
+pub(crate) fn padded(len: usize) -> usize {
+    len.div_ceil(4) * 4
 }
 
 impl LqDynamics {
     pub(crate) fn new(a: Vec<Dm>, bv: Vec<Dm>, c: Vec<Vec<f64>>) -> Self {
-        let mut d = Self { a, bv, c, a_pat: Vec::new(), bv_pat: Vec::new() };
+        let mut d = Self { a, bv, c, a_pat: Vec::new(), bv_pat: Vec::new(), mt: Vec::new() };
         d.refresh_patterns();
         d
     }
 
-    /// Recomputes the column patterns after `a` or `bv` changed (in place once sized).
+    /// Recomputes the column patterns and `M_kᵀ` after `a` or `bv` changed (in place once
+    /// sized).
     pub(crate) fn refresh_patterns(&mut self) {
         let nk = self.a.len();
         self.a_pat.resize_with(nk, ColPattern::default);
         self.bv_pat.resize_with(nk, ColPattern::default);
+        self.mt.resize_with(nk, Vec::new);
         for k in 0..nk {
-            self.a_pat[k].refill(&self.a[k]);
-            self.bv_pat[k].refill(&self.bv[k]);
+            let (a, bv) = (&self.a[k], &self.bv[k]);
+            self.a_pat[k].refill(a);
+            self.bv_pat[k].refill(bv);
+            let (n, m) = (a.rows, bv.cols);
+            let ts = padded(n + m);
+            let mt = &mut self.mt[k];
+            mt.clear();
+            mt.resize(ts * n, 0.0);
+            for l in 0..n {
+                let col = &mut mt[l * ts..(l + 1) * ts];
+                for j in 0..m {
+                    col[j] = bv.at(l, j);
+                }
+                for j in 0..n {
+                    col[m + j] = a.at(l, j);
+                }
+            }
         }
     }
 
@@ -147,6 +174,17 @@ pub(crate) struct NotConvex {
 }
 
 /// The Hessian-dependent part of the Riccati recursion, with its scratch space.
+///
+/// Per knot k ≥ 1 the factorization forms the (m + n)-square matrix over (v, x)
+///
+/// ```text
+/// S = [H_vv H_vx; H_xv H_xx] + Mᵀ P M,   M = [B̄ A],
+/// ```
+///
+/// whose blocks are Ĥ_vv, Ĥ_vx and H_xx + AᵀPA, and runs m steps of a Cholesky
+/// factorization on it: the first m columns become L (Ĥ_vv = LLᵀ) over Yᵀ (Y = L⁻¹Ĥ_vx),
+/// and the trailing block becomes H_xx + AᵀPA − YᵀY = P_k. One column-major buffer with a
+/// stride padded to whole vectors holds it, so every update is a tail-free SIMD axpy.
 #[derive(Debug, Clone)]
 pub(crate) struct RiccatiFactor {
     n: usize,
@@ -154,12 +192,8 @@ pub(crate) struct RiccatiFactor {
     n_fixed: usize,
     /// P_k for k = 1..N at index k (index 0 unused).
     p: Vec<Dm>,
-    /// Scratch for Ĥ_vx (m × n) at k ≥ 1.
-    k: Vec<Dm>,
     /// Y_kᵀ (n × m) with Y_k = L_k⁻¹Ĥ_vx, k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never
-    /// formed (the passes apply L_k⁻ᵀ to vectors instead, which saves a triangular solve
-    /// with n right-hand sides per knot and factorization). Stored transposed so that the
-    /// row-oriented solve for Y and the product YᵀY run over columns of length n.
+    /// formed (the passes apply L_k⁻ᵀ to vectors instead).
     yt: Vec<Dm>,
     /// Cholesky factors of Ĥ_vv at k ≥ 1 (index 0: the full Ĥ_vv at knot 0).
     l: Vec<Dm>,
@@ -171,8 +205,14 @@ pub(crate) struct RiccatiFactor {
     l0_free: Dm,
     full_ok: bool,
     free_ok: bool,
-    pa: Dm,
-    pb: Dm,
+    /// S of the current knot: (m + n) columns of stride `padded(m + n)`, lower triangle.
+    kkt: Vec<f64>,
+    /// W = P_{k+1} M: (m + n) columns of stride `padded(n)`.
+    w: Vec<f64>,
+    /// P_{k+1} with the column stride `padded(n)` (zero padding).
+    ppad: Vec<f64>,
+    /// The negated multipliers of one Cholesky column update (length m).
+    coef: Vec<f64>,
     // Linear-pass scratch.
     pvec: Vec<Vec<f64>>,
     /// g_k = L_k⁻¹ĥ_v (the feedforward is k_k = −L_k⁻ᵀg_k).
@@ -187,12 +227,12 @@ impl RiccatiFactor {
     /// first `n_fixed` entries of v₀ possibly fixed (0 ≤ n_fixed ≤ m).
     pub(crate) fn new(n: usize, m: usize, horizon: usize, n_fixed: usize) -> Self {
         let mf = m - n_fixed;
+        let t = n + m;
         Self {
             n,
             m,
             n_fixed,
             p: vec![Dm::zeros(n, n); horizon + 1],
-            k: vec![Dm::zeros(m, n); horizon],
             yt: vec![Dm::zeros(n, m); horizon],
             l: vec![Dm::zeros(m, m); horizon],
             huu0: Dm::zeros(m, m),
@@ -200,8 +240,10 @@ impl RiccatiFactor {
             l0_free: Dm::zeros(mf, mf),
             full_ok: false,
             free_ok: false,
-            pa: Dm::zeros(n, n),
-            pb: Dm::zeros(n, m),
+            kkt: vec![0.0; padded(t) * t],
+            w: vec![0.0; padded(n) * t],
+            ppad: vec![0.0; padded(n) * n],
+            coef: vec![0.0; m],
             pvec: vec![vec![0.0; n]; horizon + 1],
             kff: vec![vec![0.0; m]; horizon],
             s: vec![0.0; n],
@@ -223,6 +265,92 @@ impl RiccatiFactor {
         Arch::new().dispatch(FactorJob { f: self, dynamics, hess })
     }
 
+    /// `ppad ← P` (n × n) with the padded stride.
+    fn load_ppad(ppad: &mut [f64], p: &Dm) {
+        let (n, np) = (p.rows, padded(p.rows));
+        for c in 0..n {
+            ppad[c * np..c * np + n].copy_from_slice(p.col(c));
+        }
+    }
+
+    /// `kkt ← [H_vv H_vx; H_xv H_xx] + Mᵀ P M` (lower triangle; entries above it within
+    /// the same 4-row block hold partial sums that are never read).
+    #[inline(always)]
+    fn form_kkt<S: Simd>(&mut self, simd: S, dynamics: &LqDynamics, hess: &LqHessian, k: usize) {
+        let (n, m) = (self.n, self.m);
+        let t = n + m;
+        let (ts, np) = (padded(t), padded(n));
+        let (a, bv) = (&dynamics.a[k], &dynamics.bv[k]);
+        // W = P M, column j of M being column j of B̄ (j < m) or of A.
+        for j in 0..t {
+            let mj = if j < m { bv.col(j) } else { a.col(j - m) };
+            simd::combination(simd, &mut self.w[j * np..(j + 1) * np], mj, &self.ppad, np);
+        }
+        let (hvv, hvx, hxx) = (&hess.hvv[k], &hess.hvx[k], &hess.hxx[k]);
+        for j in 0..m {
+            let col = &mut self.kkt[j * ts..j * ts + t];
+            col[..m].copy_from_slice(hvv.col(j));
+            for c in 0..n {
+                col[m + c] = hvx.at(j, c);
+            }
+        }
+        for c in 0..n {
+            let col = &mut self.kkt[(m + c) * ts..(m + c) * ts + t];
+            col[..m].copy_from_slice(hvx.col(c));
+            col[m..].copy_from_slice(hxx.col(c));
+        }
+        // S[:, j] += Mᵀ W[:, j] from the vector block holding the diagonal down.
+        let mt = &dynamics.mt[k];
+        for j in 0..t {
+            let j0 = j & !3;
+            simd::multi_axpy(
+                simd,
+                &mut self.kkt[j * ts + j0..(j + 1) * ts],
+                &self.w[j * np..j * np + n],
+                &mt[j0..],
+                ts,
+            );
+        }
+    }
+
+    /// m steps of a (left-looking) Cholesky factorization of `kkt`: column j loses
+    /// Σ_{i < min(j, m)} L_ji L_{:,i}, and the first m columns are then scaled by their
+    /// pivots (same pivot test as [`simd::cholesky_in_place`] on Ĥ_vv). Returns the failing
+    /// column.
+    #[inline(always)]
+    fn partial_cholesky<S: Simd>(&mut self, simd: S) -> Result<(), usize> {
+        let (n, m) = (self.n, self.m);
+        let t = n + m;
+        let ts = padded(t);
+        let kkt = &mut self.kkt;
+        let scale =
+            (0..m).map(|i| kkt[i * ts + i].abs()).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+        let tol = 1e-13 * scale;
+        for j in 0..t {
+            let nc = j.min(m);
+            let j0 = j & !3;
+            for (i, c) in self.coef[..nc].iter_mut().enumerate() {
+                *c = -kkt[i * ts + j];
+            }
+            let (left, right) = kkt.split_at_mut(j * ts);
+            let colj = &mut right[..ts];
+            multi_axpy_cols(simd, &mut colj[j0..], &self.coef[..nc], &left[j0..], ts);
+            if j >= m {
+                continue;
+            }
+            let d = colj[j];
+            if d.is_nan() || d <= tol {
+                return Err(j);
+            }
+            let d = d.sqrt();
+            colj[j0..t].iter_mut().for_each(|v| *v /= d);
+            colj[j] = d;
+            // Zero above the diagonal: later block-aligned updates read from there.
+            colj[..j].iter_mut().for_each(|v| *v = 0.0);
+        }
+        Ok(())
+    }
+
     #[inline(always)]
     fn factor_with<S: Simd>(
         &mut self,
@@ -231,40 +359,42 @@ impl RiccatiFactor {
         hess: &LqHessian,
     ) -> Result<(), NotConvex> {
         let nk = dynamics.horizon();
+        let (n, m) = (self.n, self.m);
+        let ts = padded(n + m);
         self.p[nk].copy_from(&hess.hn);
+        Self::load_ppad(&mut self.ppad, &hess.hn);
         for k in (0..nk).rev() {
-            let (a, bv) = (&dynamics.a[k], &dynamics.bv[k]);
-            let (p_next, rest) = {
-                let (lo, hi) = self.p.split_at_mut(k + 1);
-                (&hi[0], &mut lo[k])
-            };
-            self.pa.fill_zero();
-            simd::gemm_nn_pat(simd, &mut self.pa, p_next, a, &dynamics.a_pat[k]);
-            self.pb.fill_zero();
-            simd::gemm_nn_pat(simd, &mut self.pb, p_next, bv, &dynamics.bv_pat[k]);
-            let (huu, hux) = if k == 0 {
-                (&mut self.huu0, &mut self.hux0)
-            } else {
-                (&mut self.l[k], &mut self.k[k])
-            };
-            huu.copy_from(&hess.hvv[k]);
-            simd::gemm_tn_sym_pat(simd, huu, 1.0, bv, Some(&dynamics.bv_pat[k]), &self.pb);
-            huu.symmetrize();
-            hux.copy_from(&hess.hvx[k]);
-            simd::gemm_tn_pat(simd, hux, bv, &dynamics.bv_pat[k], &self.pa);
+            self.form_kkt(simd, dynamics, hess, k);
             if k == 0 {
+                // Ĥ_vv (both triangles) and Ĥ_vx = S[v, x], stored as S[x, v].
+                for j in 0..m {
+                    for i in j..m {
+                        let v = self.kkt[j * ts + i];
+                        *self.huu0.at_mut(i, j) = v;
+                        *self.huu0.at_mut(j, i) = v;
+                    }
+                    for c in 0..n {
+                        *self.hux0.at_mut(j, c) = self.kkt[j * ts + m + c];
+                    }
+                }
                 break;
             }
-            // P_k = H_xx + AᵀPA − Ĥ_vxᵀ Ĥ_vv⁻¹ Ĥ_vx; compute it before K overwrites Ĥ_vx.
-            rest.copy_from(&hess.hxx[k]);
-            simd::gemm_tn_sym_pat(simd, rest, 1.0, a, Some(&dynamics.a_pat[k]), &self.pa);
-            simd::cholesky_in_place(simd, &mut self.l[k]).map_err(|_| NotConvex { knot: k })?;
-            // With Ĥ_vv = LLᵀ: Ĥ_vxᵀĤ_vv⁻¹Ĥ_vx = YᵀY with Y = L⁻¹Ĥ_vx, in the buffer that
-            // holds Ĥ_vx.
-            let yt = &mut self.yt[k];
-            simd::forward_subst_rows(simd, &self.l[k], &self.k[k], yt);
-            simd::sub_gram_rows(simd, rest, yt);
-            rest.symmetrize();
+            self.partial_cholesky(simd).map_err(|_| NotConvex { knot: k })?;
+            let (l, yt, p) = (&mut self.l[k], &mut self.yt[k], &mut self.p[k]);
+            for j in 0..m {
+                let col = &self.kkt[j * ts..j * ts + m + n];
+                l.data[j * m..(j + 1) * m].copy_from_slice(&col[..m]);
+                yt.data[j * n..(j + 1) * n].copy_from_slice(&col[m..]);
+            }
+            for c in 0..n {
+                let col = &self.kkt[(m + c) * ts + m..(m + c) * ts + m + n];
+                for r in c..n {
+                    let v = col[r];
+                    *p.at_mut(r, c) = v;
+                    *p.at_mut(c, r) = v;
+                }
+            }
+            Self::load_ppad(&mut self.ppad, p);
         }
         self.l[0].copy_from(&self.huu0);
         self.full_ok = simd::cholesky_in_place(simd, &mut self.l[0]).is_ok();
@@ -381,6 +511,15 @@ impl RiccatiFactor {
     }
 }
 
+/// [`simd::multi_axpy`] over `coefs.len()` columns of `src`; none when `coefs` is empty
+/// (then `src` may be shorter than one column).
+#[inline(always)]
+fn multi_axpy_cols<S: Simd>(simd: S, dst: &mut [f64], coefs: &[f64], src: &[f64], stride: usize) {
+    if !coefs.is_empty() {
+        simd::multi_axpy(simd, dst, coefs, src, stride);
+    }
+}
+
 /// [`RiccatiFactor::factor`] under one run-time SIMD dispatch.
 struct FactorJob<'a> {
     f: &'a mut RiccatiFactor,
@@ -411,5 +550,152 @@ impl WithSimd for SolveJob<'_> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
         self.f.solve_with(simd, self.dynamics, self.lin, self.x0, self.v0_fixed, self.out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use pulp::{Arch, Simd, WithSimd};
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::{LqDynamics, LqHessian, RiccatiFactor};
+    use crate::dense::{self, ColPattern, Dm};
+
+    /// A random matrix with LCS-like zeros (about `density` of the entries nonzero).
+    fn sparse(rng: &mut StdRng, r: usize, c: usize, density: f64) -> Dm {
+        let mut m = Dm::zeros(r, c);
+        for v in &mut m.data {
+            if rng.random::<f64>() < density {
+                *v = rng.random_range(-1.0..1.0);
+            }
+        }
+        m
+    }
+
+    /// A random symmetric positive definite d × d matrix.
+    fn spd(rng: &mut StdRng, d: usize) -> Dm {
+        let f = sparse(rng, d, d, 0.7);
+        let mut h = Dm::zeros(d, d);
+        dense::gemm_tn(&mut h, 1.0, &f, &f);
+        (0..d).for_each(|i| *h.at_mut(i, i) += 0.5);
+        h
+    }
+
+    /// The blockwise recursion of the module docs on the scalar kernels of `dense.rs`:
+    /// per knot k ≥ 1 (P_k, L_k, Y_kᵀ), and knot 0's Ĥ_vv, Ĥ_vx.
+    #[allow(clippy::type_complexity)]
+    fn reference(d: &LqDynamics, h: &LqHessian) -> (Vec<(Dm, Dm, Dm)>, Dm, Dm) {
+        let (n, m, nk) = (d.n(), d.m(), d.horizon());
+        let mut p = h.hn.clone();
+        let mut knots = Vec::new();
+        for k in (0..nk).rev() {
+            let (mut pa, mut pb) = (Dm::zeros(n, n), Dm::zeros(n, m));
+            dense::gemm_nn_pat(&mut pa, 1.0, &p, &d.a[k], &d.a_pat[k]);
+            dense::gemm_nn_pat(&mut pb, 1.0, &p, &d.bv[k], &d.bv_pat[k]);
+            let (mut huu, mut hux) = (h.hvv[k].clone(), h.hvx[k].clone());
+            dense::gemm_tn_sym_pat(&mut huu, 1.0, &d.bv[k], &d.bv_pat[k], &pb);
+            dense::gemm_tn_pat(&mut hux, 1.0, &d.bv[k], &d.bv_pat[k], &pa);
+            if k == 0 {
+                knots.reverse();
+                return (knots, huu, hux);
+            }
+            let mut next = h.hxx[k].clone();
+            dense::gemm_tn_sym_pat(&mut next, 1.0, &d.a[k], &d.a_pat[k], &pa);
+            let mut l = huu;
+            dense::cholesky_in_place(&mut l).unwrap();
+            let mut y = hux;
+            for c in 0..n {
+                dense::forward_subst(&l, &mut y.data[c * m..(c + 1) * m]);
+            }
+            dense::gemm_tn_sym(&mut next, -1.0, &y, &y);
+            let mut yt = Dm::zeros(n, m);
+            for i in 0..m {
+                for c in 0..n {
+                    *yt.at_mut(c, i) = y.at(i, c);
+                }
+            }
+            p = next.clone();
+            knots.push((next, l, yt));
+        }
+        unreachable!("the loop returns at knot 0")
+    }
+
+    fn close(a: &Dm, b: &Dm) -> bool {
+        let scale = b.data.iter().fold(1.0f64, |s, v| s.max(v.abs()));
+        a.data.iter().zip(&b.data).all(|(x, y)| (x - y).abs() <= 1e-11 * scale)
+    }
+
+    /// The fused factorization (one partially factored (m + n)-square matrix per knot, on
+    /// padded strides) against the blockwise recursion, at the pivoting size and at sizes
+    /// that are not whole vectors, under run-time dispatch and on scalar code.
+    struct Check(u64);
+
+    impl WithSimd for Check {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, simd: S) {
+            let mut rng = StdRng::seed_from_u64(self.0);
+            for (n, m, nk) in [(10, 14, 10), (3, 2, 4), (5, 7, 3), (1, 1, 2), (6, 1, 5)] {
+                let mut cross = Vec::new();
+                let (mut hxx, mut hvx, mut hvv) = (Vec::new(), Vec::new(), Vec::new());
+                for _ in 0..nk {
+                    // A stage Hessian over (x, v), split into its blocks.
+                    let full = spd(&mut rng, n + m);
+                    hxx.push(Dm::block_of(&full, 0, 0, n, n));
+                    hvx.push(Dm::block_of(&full, n, 0, m, n));
+                    hvv.push(Dm::block_of(&full, n, n, m, m));
+                    cross.push(full);
+                }
+                let hess = LqHessian { hxx, hvx, hvv, hn: spd(&mut rng, n) };
+                let dynamics = LqDynamics::new(
+                    (0..nk).map(|_| sparse(&mut rng, n, n, 0.3)).collect(),
+                    (0..nk).map(|_| sparse(&mut rng, n, m, 0.5)).collect(),
+                    vec![vec![0.0; n]; nk],
+                );
+                let mut f = RiccatiFactor::new(n, m, nk, 0);
+                f.factor_with(simd, &dynamics, &hess).unwrap();
+                let (knots, huu0, hux0) = reference(&dynamics, &hess);
+                assert!(close(&f.huu0, &huu0) && close(&f.hux0, &hux0));
+                for (k, (p, l, yt)) in knots.iter().enumerate().map(|(i, t)| (i + 1, t)) {
+                    assert!(close(&f.p[k], p), "P_{k} (n = {n}, m = {m})");
+                    assert!(close(&f.l[k], l), "L_{k} (n = {n}, m = {m})");
+                    assert!(close(&f.yt[k], yt), "Y_{k}ᵀ (n = {n}, m = {m})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fused_factorization_matches_blockwise_recursion() {
+        Arch::new().dispatch(Check(3));
+        Check(4).with_simd(pulp::Scalar::new());
+    }
+
+    /// `refresh_patterns` rebuilds `M_kᵀ` (with zero padding) and the patterns after A changed.
+    #[test]
+    fn stacked_transpose_follows_the_dynamics() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let (n, m) = (3, 2);
+        let mut d = LqDynamics::new(
+            vec![sparse(&mut rng, n, n, 0.5)],
+            vec![sparse(&mut rng, n, m, 0.5)],
+            vec![vec![0.0; n]],
+        );
+        d.a[0] = sparse(&mut rng, n, n, 0.9);
+        d.refresh_patterns();
+        let ts = super::padded(n + m);
+        for l in 0..n {
+            for j in 0..m {
+                assert_eq!(d.mt[0][l * ts + j], d.bv[0].at(l, j));
+            }
+            for j in 0..n {
+                assert_eq!(d.mt[0][l * ts + m + j], d.a[0].at(l, j));
+            }
+            assert!(d.mt[0][l * ts + n + m..(l + 1) * ts].iter().all(|v| *v == 0.0));
+        }
+        let mut p = ColPattern::default();
+        p.refill(&d.a[0]);
+        assert_eq!(p.nonzero_rows(0), d.a_pat[0].nonzero_rows(0));
     }
 }

@@ -24,6 +24,92 @@ pub(crate) fn axpy<S: Simd>(simd: S, dst: &mut [f64], alpha: f64, x: &[f64]) {
     }
 }
 
+/// `dst ← dst + Σ_l coefs[l] · src[l·stride..][..dst.len()]`, the sums kept in registers
+/// over blocks of up to four vectors of `dst` (one load and store of `dst` in all, instead
+/// of one per term as with repeated [`axpy`]). The terms are added in order of `l`.
+#[inline(always)]
+pub(crate) fn multi_axpy<S: Simd>(
+    simd: S,
+    dst: &mut [f64],
+    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+) {
+    combine::<S, true>(simd, dst, coefs, src, stride);
+}
+
+/// `dst ← Σ_l coefs[l] · src[l·stride..][..dst.len()]`: [`multi_axpy`] onto zero.
+#[inline(always)]
+pub(crate) fn combination<S: Simd>(
+    simd: S,
+    dst: &mut [f64],
+    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+) {
+    combine::<S, false>(simd, dst, coefs, src, stride);
+}
+
+#[inline(always)]
+fn combine<S: Simd, const ADD: bool>(
+    simd: S,
+    dst: &mut [f64],
+    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+) {
+    let len = dst.len();
+    debug_assert!(coefs.is_empty() || src.len() >= (coefs.len() - 1) * stride + len);
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let (dh, dt) = S::as_mut_simd_f64s(dst);
+    let nv = dh.len();
+    let mut q0 = 0;
+    while q0 < nv {
+        let w = (nv - q0).min(4);
+        let d = &mut dh[q0..q0 + w];
+        let off = q0 * lanes;
+        match w {
+            4 => block::<S, 4, ADD>(simd, d, coefs, src, stride, off),
+            3 => block::<S, 3, ADD>(simd, d, coefs, src, stride, off),
+            2 => block::<S, 2, ADD>(simd, d, coefs, src, stride, off),
+            _ => block::<S, 1, ADD>(simd, d, coefs, src, stride, off),
+        }
+        q0 += w;
+    }
+    let head = nv * lanes;
+    for (i, d) in dt.iter_mut().enumerate() {
+        let mut acc = if ADD { *d } else { 0.0 };
+        for (l, &c) in coefs.iter().enumerate() {
+            acc += c * src[l * stride + head + i];
+        }
+        *d = acc;
+    }
+}
+
+/// `V` vectors of [`combine`] starting at element `off` of every source column.
+#[inline(always)]
+fn block<S: Simd, const V: usize, const ADD: bool>(
+    simd: S,
+    dst: &mut [S::f64s],
+    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+    off: usize,
+) {
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let zero = simd.splat_f64s(0.0);
+    let mut acc: [S::f64s; V] = core::array::from_fn(|q| if ADD { dst[q] } else { zero });
+    for (l, &c) in coefs.iter().enumerate() {
+        let cv = simd.splat_f64s(c);
+        let base = l * stride + off;
+        let (sv, _) = S::as_simd_f64s(&src[base..base + V * lanes]);
+        for q in 0..V {
+            acc[q] = simd.mul_add_e_f64s(cv, sv[q], acc[q]);
+        }
+    }
+    dst.copy_from_slice(&acc);
+}
+
 /// Σᵢ x[i]·y[i] over x's length.
 #[inline(always)]
 pub(crate) fn dot<S: Simd>(simd: S, x: &[f64], y: &[f64]) -> f64 {
@@ -47,54 +133,6 @@ fn dot_pat<S: Simd>(simd: S, x: &[f64], idx: Option<&[usize]>, y: &[f64]) -> f64
     match idx {
         Some(idx) => idx.iter().map(|&r| x[r] * y[r]).sum(),
         None => dot(simd, x, y),
-    }
-}
-
-/// `c ← c + a b` skipping the zeros of `b` (pattern `pat`).
-#[inline(always)]
-pub(crate) fn gemm_nn_pat<S: Simd>(simd: S, c: &mut Dm, a: &Dm, b: &Dm, pat: &ColPattern) {
-    let m = a.rows;
-    for j in 0..b.cols {
-        let cj = &mut c.data[j * m..(j + 1) * m];
-        let bj = b.col(j);
-        for &l in pat.nonzero_rows(j) {
-            axpy(simd, cj, bj[l], a.col(l));
-        }
-    }
-}
-
-/// `c ← c + aᵀ b` with the pattern of `a`.
-#[inline(always)]
-pub(crate) fn gemm_tn_pat<S: Simd>(simd: S, c: &mut Dm, a: &Dm, pat: &ColPattern, b: &Dm) {
-    for i in 0..a.cols {
-        let (ai, idx) = (a.col(i), pat.sparse_col(i));
-        for j in 0..b.cols {
-            *c.at_mut(i, j) += dot_pat(simd, ai, idx, b.col(j));
-        }
-    }
-}
-
-/// `c ← c + aᵀ b` for a product known to be symmetric: the lower triangle is computed and
-/// mirrored. With `pat`, the sparse columns of `a` are gathered.
-#[inline(always)]
-pub(crate) fn gemm_tn_sym_pat<S: Simd>(
-    simd: S,
-    c: &mut Dm,
-    alpha: f64,
-    a: &Dm,
-    pat: Option<&ColPattern>,
-    b: &Dm,
-) {
-    for i in 0..a.cols {
-        let ai = a.col(i);
-        let idx = pat.and_then(|p| p.sparse_col(i));
-        for j in 0..=i {
-            let s = alpha * dot_pat(simd, ai, idx, b.col(j));
-            *c.at_mut(i, j) += s;
-            if i != j {
-                *c.at_mut(j, i) += s;
-            }
-        }
     }
 }
 
@@ -136,45 +174,6 @@ pub(crate) fn forward_subst<S: Simd>(simd: S, l: &Dm, x: &mut [f64]) {
         x[i] = xi;
         if xi != 0.0 {
             axpy(simd, &mut x[i + 1..n], -xi, &col[i + 1..n]);
-        }
-    }
-}
-
-/// `Yᵀ ← (L⁻¹ H)ᵀ` for the lower-triangular `L` (m × m) and `H` (m × n), into `yt`
-/// (n × m). Row i of Y is (row i of H − Σ_{j<i} L_ij · row j of Y) / L_ii: with the rows
-/// stored as columns of `yt` that is m(m−1)/2 updates of length n, instead of n·m(m−1)/2
-/// short ones column by column.
-#[inline(always)]
-pub(crate) fn forward_subst_rows<S: Simd>(simd: S, l: &Dm, h: &Dm, yt: &mut Dm) {
-    let (m, n) = (h.rows, h.cols);
-    for i in 0..m {
-        let (done, rest) = yt.data.split_at_mut(i * n);
-        let yi = &mut rest[..n];
-        for (c, v) in yi.iter_mut().enumerate() {
-            *v = h.at(i, c);
-        }
-        for j in 0..i {
-            let lij = l.at(i, j);
-            if lij != 0.0 {
-                axpy(simd, yi, -lij, &done[j * n..(j + 1) * n]);
-            }
-        }
-        let d = l.at(i, i);
-        yi.iter_mut().for_each(|v| *v /= d);
-    }
-}
-
-/// `c ← c − YᵀY` from `yt` = Yᵀ (n × m): column b of c loses Σ_i Y_ib · (column i of yt).
-/// Both triangles are computed; entry (a, b) and (b, a) use the same products in the same
-/// order, so the result stays exactly symmetric.
-#[inline(always)]
-pub(crate) fn sub_gram_rows<S: Simd>(simd: S, c: &mut Dm, yt: &Dm) {
-    let n = yt.rows;
-    for b in 0..n {
-        let cb = &mut c.data[b * n..(b + 1) * n];
-        for i in 0..yt.cols {
-            let yi = yt.col(i);
-            axpy(simd, cb, -yi[b], yi);
         }
     }
 }
@@ -260,28 +259,14 @@ mod tests {
         fn with_simd<S: Simd>(self, simd: S) {
             let mut rng = StdRng::seed_from_u64(self.0);
             for (n, m) in [(10, 14), (3, 2), (7, 9)] {
-                let (p, a, b) =
-                    (random(&mut rng, n, n), random(&mut rng, n, n), random(&mut rng, n, m));
-                let (pa, pb) = (pattern(&a), pattern(&b));
-                let (mut c1, mut c2) = (random(&mut rng, n, m), Dm::zeros(n, m));
-                c2.copy_from(&c1);
-                super::gemm_nn_pat(simd, &mut c1, &p, &b, &pb);
-                dense::gemm_nn_pat(&mut c2, 1.0, &p, &b, &pb);
-                assert!(close(&c1.data, &c2.data));
-                let (mut h1, mut h2) = (Dm::zeros(m, n), Dm::zeros(m, n));
-                super::gemm_tn_pat(simd, &mut h1, &b, &pb, &a);
-                dense::gemm_tn_pat(&mut h2, 1.0, &b, &pb, &a);
-                assert!(close(&h1.data, &h2.data));
-                let (mut s1, mut s2) = (Dm::zeros(n, n), Dm::zeros(n, n));
-                super::gemm_tn_sym_pat(simd, &mut s1, -0.5, &a, Some(&pa), &a);
-                dense::gemm_tn_sym_pat(&mut s2, -0.5, &a, &pa, &a);
-                assert!(close(&s1.data, &s2.data));
+                let b = random(&mut rng, n, m);
+                let pb = pattern(&b);
                 let x: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
                 let (mut y1, mut y2) = (vec![1.0; m], vec![1.0; m]);
                 super::gemv_t_pat(simd, &mut y1, 2.0, &b, Some(&pb), &x);
                 dense::gemv_t_pat(&mut y2, 2.0, &b, &pb, &x);
                 assert!(close(&y1, &y2));
-                // An SPD matrix: its Cholesky factor, solves, Y = L⁻¹H and H − YᵀY.
+                // An SPD matrix: its Cholesky factor and solves.
                 let mut spd = Dm::zeros(m, m);
                 dense::gemm_tn(
                     &mut spd,
@@ -301,18 +286,7 @@ mod tests {
                 super::backward_subst(simd, &l1, &mut v1);
                 dense::cholesky_solve(&l2, &mut v2);
                 assert!(close(&v1, &v2));
-                let hvx = random(&mut rng, m, n);
-                let mut yt = Dm::zeros(n, m);
-                super::forward_subst_rows(simd, &l1, &hvx, &mut yt);
-                let mut y = hvx.clone();
-                for j in 0..n {
-                    dense::forward_subst(&l2, &mut y.data[j * m..(j + 1) * m]);
-                }
-                assert!((0..m).all(|i| (0..n).all(|j| (yt.at(j, i) - y.at(i, j)).abs() < 1e-12)));
-                let (mut r1, mut r2) = (p.clone(), p.clone());
-                super::sub_gram_rows(simd, &mut r1, &yt);
-                dense::gemm_tn_sym(&mut r2, -1.0, &y, &y);
-                assert!(close(&r1.data, &r2.data));
+                let yt = random(&mut rng, n, m);
                 let (mut w1, mut w2) = (vec![0.5; n], vec![0.5; n]);
                 super::gemv_n(simd, &mut w1, -1.0, &yt, &y1);
                 dense::gemv_n(&mut w2, -1.0, &yt, &y1);
