@@ -63,6 +63,9 @@ pub(crate) struct PairTree {
     /// Node QPs solved since [`PairTree::begin`].
     pub(crate) nodes: usize,
     min_pruned: f64,
+    /// Depth whose snapshot the core still equals (saved there, nothing run since): the
+    /// child popped next then needs no restore.
+    core_at: Option<usize>,
 }
 
 /// Summary of a search.
@@ -104,6 +107,7 @@ impl PairTree {
             strict: false,
             nodes: 0,
             min_pruned: f64::INFINITY,
+            core_at: None,
             core,
         }
     }
@@ -232,6 +236,7 @@ impl PairTree {
     /// when `warm_root`).
     pub(crate) fn run(&mut self, warm_root: bool) -> TreeResult {
         self.stack.clear();
+        self.core_at = None;
         let mut failed = false;
         let mut min_open = f64::INFINITY;
         self.set_fixed_flags(0);
@@ -270,7 +275,10 @@ impl PairTree {
                 node_limit = true;
                 continue;
             }
-            self.core.restore(&self.slots[e.depth - 1]);
+            if self.core_at != Some(e.depth - 1) {
+                self.core.restore(&self.slots[e.depth - 1]);
+            }
+            self.core_at = None;
             self.path[e.depth - 1] = e.row;
             self.set_fixed_flags(e.depth);
             self.nodes += 1;
@@ -312,6 +320,7 @@ impl PairTree {
                 }
                 Some((first, d_first, second, d_second)) => {
                     self.core.save(&mut self.slots[depth]);
+                    self.core_at = Some(depth);
                     let thr = self.threshold();
                     for (row, delta) in [(second, d_second), (first, d_first)] {
                         let bound = f + delta;

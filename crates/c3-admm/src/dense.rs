@@ -173,7 +173,7 @@ impl ColPattern {
     }
 
     /// The nonzero rows of column j.
-    #[cfg(test)]
+    #[inline]
     pub(crate) fn nonzero_rows(&self, j: usize) -> &[usize] {
         &self.rows[self.start[j]..self.start[j + 1]]
     }

@@ -71,15 +71,15 @@ impl LqDynamics {
             let (n, m) = (a.rows, bv.cols);
             let ts = padded(n + m);
             let mt = &mut self.mt[k];
-            mt.clear();
-            mt.resize(ts * n, 0.0);
-            for l in 0..n {
-                let col = &mut mt[l * ts..(l + 1) * ts];
-                for j in 0..m {
-                    col[j] = bv.at(l, j);
-                }
-                for j in 0..n {
-                    col[m + j] = a.at(l, j);
+            if mt.len() != ts * n {
+                mt.clear();
+                mt.resize(ts * n, 0.0);
+            }
+            // Column j of M is row j of Mᵀ: scattered over the columns of `mt`.
+            for j in 0..m + n {
+                let src = if j < m { bv.col(j) } else { a.col(j - m) };
+                for (col, &v) in mt.chunks_exact_mut(ts).zip(src) {
+                    col[j] = v;
                 }
             }
         }
@@ -211,8 +211,6 @@ pub(crate) struct RiccatiFactor {
     w: Vec<f64>,
     /// P_{k+1} with the column stride `padded(n)` (zero padding).
     ppad: Vec<f64>,
-    /// The negated multipliers of one Cholesky column update (length m).
-    coef: Vec<f64>,
     // Linear-pass scratch.
     pvec: Vec<Vec<f64>>,
     /// g_k = L_k⁻¹ĥ_v (the feedforward is k_k = −L_k⁻ᵀg_k).
@@ -243,7 +241,6 @@ impl RiccatiFactor {
             kkt: vec![0.0; padded(t) * t],
             w: vec![0.0; padded(n) * t],
             ppad: vec![0.0; padded(n) * n],
-            coef: vec![0.0; m],
             pvec: vec![vec![0.0; n]; horizon + 1],
             kff: vec![vec![0.0; m]; horizon],
             s: vec![0.0; n],
@@ -281,27 +278,38 @@ impl RiccatiFactor {
         let t = n + m;
         let (ts, np) = (padded(t), padded(n));
         let (a, bv) = (&dynamics.a[k], &dynamics.bv[k]);
-        // W = P M, column j of M being column j of B̄ (j < m) or of A.
-        for j in 0..t {
-            let mj = if j < m { bv.col(j) } else { a.col(j - m) };
-            simd::combination(simd, &mut self.w[j * np..(j + 1) * np], mj, &self.ppad, np);
+        // Knot 0 only needs Ĥ_vv and Ĥ_vx: the v columns.
+        let cols = if k == 0 { m } else { t };
+        // W = P M, column j of M being column j of B̄ (j < m) or of A (mostly zeros).
+        for j in 0..cols {
+            let (mj, idx) = if j < m {
+                (bv.col(j), dynamics.bv_pat[k].nonzero_rows(j))
+            } else {
+                (a.col(j - m), dynamics.a_pat[k].nonzero_rows(j - m))
+            };
+            let wj = &mut self.w[j * np..(j + 1) * np];
+            simd::sparse_combination(simd, wj, mj, idx, &self.ppad, np);
         }
         let (hvv, hvx, hxx) = (&hess.hvv[k], &hess.hvx[k], &hess.hxx[k]);
-        for j in 0..m {
-            let col = &mut self.kkt[j * ts..j * ts + t];
+        for (j, col) in self.kkt.chunks_exact_mut(ts).take(m).enumerate() {
             col[..m].copy_from_slice(hvv.col(j));
-            for c in 0..n {
-                col[m + c] = hvx.at(j, c);
+        }
+        // H_xv = H_vxᵀ below Ĥ_vv, one column of H_vx at a time.
+        for c in 0..n {
+            let row = m + c;
+            assert!(row < ts);
+            for (col, &h) in self.kkt.chunks_exact_mut(ts).zip(hvx.col(c)) {
+                col[row] = h;
             }
         }
-        for c in 0..n {
+        for c in 0..cols - m {
             let col = &mut self.kkt[(m + c) * ts..(m + c) * ts + t];
             col[..m].copy_from_slice(hvx.col(c));
             col[m..].copy_from_slice(hxx.col(c));
         }
         // S[:, j] += Mᵀ W[:, j] from the vector block holding the diagonal down.
         let mt = &dynamics.mt[k];
-        for j in 0..t {
+        for j in 0..cols {
             let j0 = j & !3;
             simd::multi_axpy(
                 simd,
@@ -329,12 +337,9 @@ impl RiccatiFactor {
         for j in 0..t {
             let nc = j.min(m);
             let j0 = j & !3;
-            for (i, c) in self.coef[..nc].iter_mut().enumerate() {
-                *c = -kkt[i * ts + j];
-            }
             let (left, right) = kkt.split_at_mut(j * ts);
             let colj = &mut right[..ts];
-            multi_axpy_cols(simd, &mut colj[j0..], &self.coef[..nc], &left[j0..], ts);
+            simd::sub_col_products(simd, &mut colj[j0..], &left[j0..], ts, nc, j - j0);
             if j >= m {
                 continue;
             }
@@ -386,15 +391,18 @@ impl RiccatiFactor {
                 l.data[j * m..(j + 1) * m].copy_from_slice(&col[..m]);
                 yt.data[j * n..(j + 1) * n].copy_from_slice(&col[m..]);
             }
+            // P_k from the lower triangle of the trailing block, mirrored.
+            let np = padded(n);
             for c in 0..n {
-                let col = &self.kkt[(m + c) * ts + m..(m + c) * ts + m + n];
-                for r in c..n {
-                    let v = col[r];
-                    *p.at_mut(r, c) = v;
-                    *p.at_mut(c, r) = v;
+                let col = &self.kkt[(m + c) * ts + m + c..(m + c) * ts + m + n];
+                self.ppad[c * np + c..c * np + n].copy_from_slice(col);
+                for (r, &v) in col.iter().enumerate().skip(1) {
+                    self.ppad[(c + r) * np + c] = v;
                 }
             }
-            Self::load_ppad(&mut self.ppad, p);
+            for c in 0..n {
+                p.data[c * n..(c + 1) * n].copy_from_slice(&self.ppad[c * np..c * np + n]);
+            }
         }
         self.l[0].copy_from(&self.huu0);
         self.full_ok = simd::cholesky_in_place(simd, &mut self.l[0]).is_ok();
@@ -508,15 +516,6 @@ impl RiccatiFactor {
             simd::gemv_n(simd, xn, 1.0, &dynamics.bv[k], &out.v[k * m..(k + 1) * m]);
         }
         Ok(())
-    }
-}
-
-/// [`simd::multi_axpy`] over `coefs.len()` columns of `src`; none when `coefs` is empty
-/// (then `src` may be shorter than one column).
-#[inline(always)]
-fn multi_axpy_cols<S: Simd>(simd: S, dst: &mut [f64], coefs: &[f64], src: &[f64], stride: usize) {
-    if !coefs.is_empty() {
-        simd::multi_axpy(simd, dst, coefs, src, stride);
     }
 }
 

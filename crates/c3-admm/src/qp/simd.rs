@@ -38,16 +38,129 @@ pub(crate) fn multi_axpy<S: Simd>(
     combine::<S, true>(simd, dst, coefs, src, stride);
 }
 
-/// `dst ← Σ_l coefs[l] · src[l·stride..][..dst.len()]`: [`multi_axpy`] onto zero.
+/// `dst ← dst − Σ_{i < count} src[i·stride + at] · src[i·stride..][..dst.len()]`: a
+/// left-looking Cholesky column update, whose multipliers (row `at` of the factored
+/// columns) are read in place. Accumulated in registers as in [`multi_axpy`]; the same
+/// rounding as adding the negated products one by one with fused multiply-adds.
 #[inline(always)]
-pub(crate) fn combination<S: Simd>(
+pub(crate) fn sub_col_products<S: Simd>(
     simd: S,
     dst: &mut [f64],
-    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+    count: usize,
+    at: usize,
+) {
+    if count == 0 {
+        return;
+    }
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let len = dst.len();
+    let src = &src[..(count - 1) * stride + len.max(at + 1)];
+    let (dh, dt) = S::as_mut_simd_f64s(dst);
+    let nv = dh.len();
+    let mut q0 = 0;
+    while q0 < nv {
+        let w = (nv - q0).min(4);
+        let d = &mut dh[q0..q0 + w];
+        let off = q0 * lanes;
+        match w {
+            4 => sub_block::<S, 4>(simd, d, src, stride, count, at, off),
+            3 => sub_block::<S, 3>(simd, d, src, stride, count, at, off),
+            2 => sub_block::<S, 2>(simd, d, src, stride, count, at, off),
+            _ => sub_block::<S, 1>(simd, d, src, stride, count, at, off),
+        }
+        q0 += w;
+    }
+    let head = nv * lanes;
+    for (r, d) in dt.iter_mut().enumerate() {
+        for i in 0..count {
+            *d = (-src[i * stride + at]).mul_add(src[i * stride + head + r], *d);
+        }
+    }
+}
+
+/// `V` vectors of [`sub_col_products`] starting at element `off` of every column.
+#[inline(always)]
+fn sub_block<S: Simd, const V: usize>(
+    simd: S,
+    dst: &mut [S::f64s],
+    src: &[f64],
+    stride: usize,
+    count: usize,
+    at: usize,
+    off: usize,
+) {
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let mut acc: [S::f64s; V] = core::array::from_fn(|q| dst[q]);
+    for i in 0..count {
+        let base = i * stride;
+        let cv = simd.splat_f64s(src[base + at]);
+        let (sv, _) = S::as_simd_f64s(&src[base + off..base + off + V * lanes]);
+        for q in 0..V {
+            acc[q] = simd.negate_mul_add_e_f64s(cv, sv[q], acc[q]);
+        }
+    }
+    dst.copy_from_slice(&acc);
+}
+
+/// `dst ← Σ_{l ∈ idx} col[l] · src[l·stride..][..dst.len()]` (`idx`: the nonzeros of
+/// `col`), accumulated in registers as in [`multi_axpy`].
+#[inline(always)]
+pub(crate) fn sparse_combination<S: Simd>(
+    simd: S,
+    dst: &mut [f64],
+    col: &[f64],
+    idx: &[usize],
     src: &[f64],
     stride: usize,
 ) {
-    combine::<S, false>(simd, dst, coefs, src, stride);
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let len = dst.len();
+    let (dh, dt) = S::as_mut_simd_f64s(dst);
+    let nv = dh.len();
+    let mut q0 = 0;
+    while q0 < nv {
+        let w = (nv - q0).min(4);
+        let d = &mut dh[q0..q0 + w];
+        let off = q0 * lanes;
+        match w {
+            4 => sparse_block::<S, 4>(simd, d, col, idx, src, stride, off),
+            3 => sparse_block::<S, 3>(simd, d, col, idx, src, stride, off),
+            2 => sparse_block::<S, 2>(simd, d, col, idx, src, stride, off),
+            _ => sparse_block::<S, 1>(simd, d, col, idx, src, stride, off),
+        }
+        q0 += w;
+    }
+    let head = nv * lanes;
+    for (i, d) in dt.iter_mut().enumerate() {
+        *d = idx.iter().map(|&l| col[l] * src[l * stride + head + i]).sum();
+    }
+    debug_assert!(idx.iter().all(|&l| src.len() >= l * stride + len));
+}
+
+/// `V` vectors of [`sparse_combination`] starting at element `off` of every column.
+#[inline(always)]
+fn sparse_block<S: Simd, const V: usize>(
+    simd: S,
+    dst: &mut [S::f64s],
+    col: &[f64],
+    idx: &[usize],
+    src: &[f64],
+    stride: usize,
+    off: usize,
+) {
+    let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
+    let mut acc: [S::f64s; V] = [simd.splat_f64s(0.0); V];
+    for &l in idx {
+        let cv = simd.splat_f64s(col[l]);
+        let base = l * stride + off;
+        let (sv, _) = S::as_simd_f64s(&src[base..base + V * lanes]);
+        for q in 0..V {
+            acc[q] = simd.mul_add_e_f64s(cv, sv[q], acc[q]);
+        }
+    }
+    dst.copy_from_slice(&acc);
 }
 
 #[inline(always)]
