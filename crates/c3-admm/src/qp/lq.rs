@@ -190,7 +190,8 @@ pub(crate) struct RiccatiFactor {
     n: usize,
     m: usize,
     n_fixed: usize,
-    /// P_k for k = 1..N at index k (index 0 unused).
+    /// P_k for k = 1..N at index k (index 0 unused), `padded(n)` rows of which the
+    /// padding is zero.
     p: Vec<Dm>,
     /// Y_kᵀ (n × m) with Y_k = L_k⁻¹Ĥ_vx, k ≥ 1: the feedback is K_k = −L_k⁻ᵀY_k, never
     /// formed (the passes apply L_k⁻ᵀ to vectors instead).
@@ -209,8 +210,8 @@ pub(crate) struct RiccatiFactor {
     kkt: Vec<f64>,
     /// W = P_{k+1} M: (m + n) columns of stride `padded(n)`.
     w: Vec<f64>,
-    /// P_{k+1} with the column stride `padded(n)` (zero padding).
-    ppad: Vec<f64>,
+    /// Mᵀs = (B̄ᵀs, Aᵀs) of the linear pass (length `padded(m + n)`).
+    ms: Vec<f64>,
     // Linear-pass scratch.
     pvec: Vec<Vec<f64>>,
     /// g_k = L_k⁻¹ĥ_v (the feedforward is k_k = −L_k⁻ᵀg_k).
@@ -230,7 +231,7 @@ impl RiccatiFactor {
             n,
             m,
             n_fixed,
-            p: vec![Dm::zeros(n, n); horizon + 1],
+            p: vec![Dm::zeros(padded(n), n); horizon + 1],
             yt: vec![Dm::zeros(n, m); horizon],
             l: vec![Dm::zeros(m, m); horizon],
             huu0: Dm::zeros(m, m),
@@ -240,10 +241,10 @@ impl RiccatiFactor {
             free_ok: false,
             kkt: vec![0.0; padded(t) * t],
             w: vec![0.0; padded(n) * t],
-            ppad: vec![0.0; padded(n) * n],
+            ms: vec![0.0; padded(t)],
             pvec: vec![vec![0.0; n]; horizon + 1],
             kff: vec![vec![0.0; m]; horizon],
-            s: vec![0.0; n],
+            s: vec![0.0; padded(n)],
             hu: vec![0.0; m],
             rhs_free: vec![0.0; mf],
         }
@@ -262,11 +263,11 @@ impl RiccatiFactor {
         Arch::new().dispatch(FactorJob { f: self, dynamics, hess })
     }
 
-    /// `ppad ← P` (n × n) with the padded stride.
-    fn load_ppad(ppad: &mut [f64], p: &Dm) {
-        let (n, np) = (p.rows, padded(p.rows));
+    /// `p ← P` (n × n) into the padded rows of `p`.
+    fn load_padded(p: &mut Dm, from: &Dm) {
+        let (n, np) = (from.rows, p.rows);
         for c in 0..n {
-            ppad[c * np..c * np + n].copy_from_slice(p.col(c));
+            p.data[c * np..c * np + n].copy_from_slice(from.col(c));
         }
     }
 
@@ -288,7 +289,7 @@ impl RiccatiFactor {
                 (a.col(j - m), dynamics.a_pat[k].nonzero_rows(j - m))
             };
             let wj = &mut self.w[j * np..(j + 1) * np];
-            simd::sparse_combination(simd, wj, mj, idx, &self.ppad, np);
+            simd::sparse_combination(simd, wj, mj, idx, &self.p[k + 1].data, np);
         }
         let (hvv, hvx, hxx) = (&hess.hvv[k], &hess.hvx[k], &hess.hxx[k]);
         for (j, col) in self.kkt.chunks_exact_mut(ts).take(m).enumerate() {
@@ -366,8 +367,7 @@ impl RiccatiFactor {
         let nk = dynamics.horizon();
         let (n, m) = (self.n, self.m);
         let ts = padded(n + m);
-        self.p[nk].copy_from(&hess.hn);
-        Self::load_ppad(&mut self.ppad, &hess.hn);
+        Self::load_padded(&mut self.p[nk], &hess.hn);
         for k in (0..nk).rev() {
             self.form_kkt(simd, dynamics, hess, k);
             if k == 0 {
@@ -395,13 +395,10 @@ impl RiccatiFactor {
             let np = padded(n);
             for c in 0..n {
                 let col = &self.kkt[(m + c) * ts + m + c..(m + c) * ts + m + n];
-                self.ppad[c * np + c..c * np + n].copy_from_slice(col);
+                p.data[c * np + c..c * np + n].copy_from_slice(col);
                 for (r, &v) in col.iter().enumerate().skip(1) {
-                    self.ppad[(c + r) * np + c] = v;
+                    p.data[(c + r) * np + c] = v;
                 }
-            }
-            for c in 0..n {
-                p.data[c * n..(c + 1) * n].copy_from_slice(&self.ppad[c * np..c * np + n]);
             }
         }
         self.l[0].copy_from(&self.huu0);
@@ -451,14 +448,17 @@ impl RiccatiFactor {
         }
         let nk = dynamics.horizon();
         let (n, m) = (self.n, self.m);
+        let (np, ts) = (padded(n), padded(n + m));
         self.pvec[nk].copy_from_slice(&lin.hn);
         for k in (0..nk).rev() {
-            let (a, bv) = (&dynamics.a[k], &dynamics.bv[k]);
-            // s = P_{k+1} c_k + p_{k+1}
-            self.s.copy_from_slice(&self.pvec[k + 1]);
-            simd::gemv_n(simd, &mut self.s, 1.0, &self.p[k + 1], &dynamics.c[k]);
-            self.hu.copy_from_slice(&lin.hv[k]);
-            simd::gemv_t_pat(simd, &mut self.hu, 1.0, bv, Some(&dynamics.bv_pat[k]), &self.s);
+            // s = P_{k+1} c_k + p_{k+1}, then Mᵀs = (B̄ᵀs, Aᵀs) in one pass over Mᵀ.
+            self.s[..n].copy_from_slice(&self.pvec[k + 1]);
+            simd::multi_axpy(simd, &mut self.s, &dynamics.c[k], &self.p[k + 1].data, np);
+            self.ms.iter_mut().for_each(|v| *v = 0.0);
+            simd::multi_axpy(simd, &mut self.ms, &self.s[..n], &dynamics.mt[k], ts);
+            for ((h, &l), &r) in self.hu.iter_mut().zip(&lin.hv[k]).zip(&self.ms[..m]) {
+                *h = l + r;
+            }
             if k == 0 {
                 break;
             }
@@ -467,9 +467,10 @@ impl RiccatiFactor {
             g.copy_from_slice(&self.hu);
             simd::forward_subst(simd, &self.l[k], g);
             let pk = &mut self.pvec[k];
-            pk.copy_from_slice(&lin.hx[k]);
-            simd::gemv_t_pat(simd, pk, 1.0, a, Some(&dynamics.a_pat[k]), &self.s);
-            simd::gemv_n(simd, pk, -1.0, &self.yt[k], g);
+            for ((p, &h), &r) in pk.iter_mut().zip(&lin.hx[k]).zip(&self.ms[m..m + n]) {
+                *p = h + r;
+            }
+            simd::multi_sub(simd, pk, g, &self.yt[k].data, n);
         }
         // Knot 0: ĥ_v0 = h_v + B̄ᵀs + Ĥ_vx x₀, then minimise ½vᵀĤ_vv v + ĥ_v0ᵀv.
         simd::gemv_n(simd, &mut self.hu, 1.0, &self.hux0, x0);
@@ -512,8 +513,8 @@ impl RiccatiFactor {
             }
             let xn = &mut rest[..n];
             xn.copy_from_slice(&dynamics.c[k]);
-            simd::gemv_n(simd, xn, 1.0, &dynamics.a[k], xk);
-            simd::gemv_n(simd, xn, 1.0, &dynamics.bv[k], &out.v[k * m..(k + 1) * m]);
+            simd::multi_axpy(simd, xn, xk, &dynamics.a[k].data, n);
+            simd::multi_axpy(simd, xn, &out.v[k * m..(k + 1) * m], &dynamics.bv[k].data, n);
         }
         Ok(())
     }
@@ -657,7 +658,9 @@ mod tests {
                 let (knots, huu0, hux0) = reference(&dynamics, &hess);
                 assert!(close(&f.huu0, &huu0) && close(&f.hux0, &hux0));
                 for (k, (p, l, yt)) in knots.iter().enumerate().map(|(i, t)| (i + 1, t)) {
-                    assert!(close(&f.p[k], p), "P_{k} (n = {n}, m = {m})");
+                    let pk = Dm::block_of(&f.p[k], 0, 0, n, n);
+                    assert!(close(&pk, p), "P_{k} (n = {n}, m = {m})");
+                    assert!((0..n).all(|c| f.p[k].col(c)[n..].iter().all(|v| *v == 0.0)));
                     assert!(close(&f.l[k], l), "L_{k} (n = {n}, m = {m})");
                     assert!(close(&f.yt[k], yt), "Y_{k}ᵀ (n = {n}, m = {m})");
                 }

@@ -35,6 +35,18 @@ pub(crate) fn multi_axpy<S: Simd>(
     src: &[f64],
     stride: usize,
 ) {
+    combine::<S, false>(simd, dst, coefs, src, stride);
+}
+
+/// `dst ← dst − Σ_l coefs[l] · src[l·stride..][..dst.len()]`, as [`multi_axpy`].
+#[inline(always)]
+pub(crate) fn multi_sub<S: Simd>(
+    simd: S,
+    dst: &mut [f64],
+    coefs: &[f64],
+    src: &[f64],
+    stride: usize,
+) {
     combine::<S, true>(simd, dst, coefs, src, stride);
 }
 
@@ -164,7 +176,7 @@ fn sparse_block<S: Simd, const V: usize>(
 }
 
 #[inline(always)]
-fn combine<S: Simd, const ADD: bool>(
+fn combine<S: Simd, const NEG: bool>(
     simd: S,
     dst: &mut [f64],
     coefs: &[f64],
@@ -182,26 +194,25 @@ fn combine<S: Simd, const ADD: bool>(
         let d = &mut dh[q0..q0 + w];
         let off = q0 * lanes;
         match w {
-            4 => block::<S, 4, ADD>(simd, d, coefs, src, stride, off),
-            3 => block::<S, 3, ADD>(simd, d, coefs, src, stride, off),
-            2 => block::<S, 2, ADD>(simd, d, coefs, src, stride, off),
-            _ => block::<S, 1, ADD>(simd, d, coefs, src, stride, off),
+            4 => block::<S, 4, NEG>(simd, d, coefs, src, stride, off),
+            3 => block::<S, 3, NEG>(simd, d, coefs, src, stride, off),
+            2 => block::<S, 2, NEG>(simd, d, coefs, src, stride, off),
+            _ => block::<S, 1, NEG>(simd, d, coefs, src, stride, off),
         }
         q0 += w;
     }
     let head = nv * lanes;
     for (i, d) in dt.iter_mut().enumerate() {
-        let mut acc = if ADD { *d } else { 0.0 };
         for (l, &c) in coefs.iter().enumerate() {
-            acc += c * src[l * stride + head + i];
+            let c = if NEG { -c } else { c };
+            *d = c.mul_add(src[l * stride + head + i], *d);
         }
-        *d = acc;
     }
 }
 
 /// `V` vectors of [`combine`] starting at element `off` of every source column.
 #[inline(always)]
-fn block<S: Simd, const V: usize, const ADD: bool>(
+fn block<S: Simd, const V: usize, const NEG: bool>(
     simd: S,
     dst: &mut [S::f64s],
     coefs: &[f64],
@@ -210,14 +221,17 @@ fn block<S: Simd, const V: usize, const ADD: bool>(
     off: usize,
 ) {
     let lanes = core::mem::size_of::<S::f64s>() / core::mem::size_of::<f64>();
-    let zero = simd.splat_f64s(0.0);
-    let mut acc: [S::f64s; V] = core::array::from_fn(|q| if ADD { dst[q] } else { zero });
+    let mut acc: [S::f64s; V] = core::array::from_fn(|q| dst[q]);
     for (l, &c) in coefs.iter().enumerate() {
         let cv = simd.splat_f64s(c);
         let base = l * stride + off;
         let (sv, _) = S::as_simd_f64s(&src[base..base + V * lanes]);
         for q in 0..V {
-            acc[q] = simd.mul_add_e_f64s(cv, sv[q], acc[q]);
+            acc[q] = if NEG {
+                simd.negate_mul_add_e_f64s(cv, sv[q], acc[q])
+            } else {
+                simd.mul_add_e_f64s(cv, sv[q], acc[q])
+            };
         }
     }
     dst.copy_from_slice(&acc);
