@@ -161,6 +161,7 @@ fn config(out: &Path) -> ReproduceConfig {
         fg_steps: 30,
         threads: 2,
         fresh: false,
+        run_diverged: false,
         progress: false,
     }
 }

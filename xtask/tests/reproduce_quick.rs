@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use c3_scenarios::{C3Planner, parse_method};
-use xtask::reproduce::aggregate::BOUND_TOL;
+use xtask::reproduce::aggregate::{BOUND_TOL, DIVERGED};
 use xtask::reproduce::c3sim::{C3Simulator, RecordingPlanner, scenario_config};
 use xtask::reproduce::config::{Friction, Job, ReproduceConfig, Scenario};
 use xtask::reproduce::records::{read_iterations_bin, read_iterations_jsonl, read_run};
@@ -130,6 +130,7 @@ fn recording_planner_applies_the_scenario_planners_inputs() {
             seed: 7,
             steps,
             friction: Friction::ReferenceCode,
+            run_diverged: false,
         };
         let config = scenario_config(&job);
         let m = parse_method(method).unwrap();
@@ -145,4 +146,21 @@ fn recording_planner_applies_the_scenario_planners_inputs() {
         let rounds: usize = b.solves.iter().map(|s| s.stats.projection_round_times_s.len()).sum();
         assert_eq!(recording.iterations.len(), rounds);
     }
+}
+
+/// A job stops at divergence unless it asks to run on (`--run-diverged`).
+#[test]
+fn jobs_stop_at_divergence_unless_told_otherwise() {
+    let mut job = Job {
+        scenario: Scenario::Pivoting,
+        method: "miqp".into(),
+        sigma: 0.5,
+        seed: 0,
+        steps: 70,
+        friction: Friction::Report,
+        run_diverged: false,
+    };
+    assert_eq!(scenario_config(&job).run.stop_above, Some(DIVERGED));
+    job.run_diverged = true;
+    assert_eq!(scenario_config(&job).run.stop_above, None);
 }

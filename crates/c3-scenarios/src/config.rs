@@ -321,6 +321,11 @@ pub struct RunSettings {
     /// Zero the controller's carried δ every this many plant steps (0 = never); the ICRA
     /// pivoting loop does it every 150 steps (with `admm.delta_carry` a carry-over policy).
     pub delta_reset_every: usize,
+    /// Stop the run at the first plant state with some |x_i| above this (or not finite):
+    /// the run has diverged and cannot meet any success criterion, and what follows only
+    /// costs time (projections of blown-up data are the slowest). The evaluation then fails
+    /// with the check "state within ±stop_above". `None` (the default) simulates every step.
+    pub stop_above: Option<f64>,
 }
 
 impl Default for RunSettings {
@@ -457,6 +462,7 @@ impl ScenarioConfig {
                 ],
                 fallback: Fallback::HoldPrevious,
                 delta_reset_every: 150,
+                stop_above: None,
             },
             success: SuccessCriterion::Pivoting {
                 window_s: 1.0,
@@ -521,6 +527,7 @@ impl ScenarioConfig {
                 input_clip: Vec::new(),
                 fallback: Fallback::HoldPrevious,
                 delta_reset_every: 0,
+                stop_above: None,
             },
             success: SuccessCriterion::FingerGaiting { height_tol: 0.5, limit_tol: 1e-3 },
         }
@@ -573,6 +580,7 @@ impl ScenarioConfig {
                 input_clip: Vec::new(),
                 fallback: Fallback::HoldPrevious,
                 delta_reset_every: 0,
+                stop_above: None,
             },
             success: SuccessCriterion::Cartpole { after_s: 5.0, tol: 0.05 },
         }
@@ -743,6 +751,9 @@ impl ScenarioConfig {
             });
         }
         check_nonneg("run.noise_sigma", r.noise_sigma)?;
+        if let Some(v) = r.stop_above {
+            check_param("run.stop_above", v, true)?;
+        }
         check_nonneg("run.plant_f_regularization", r.plant_f_regularization)?;
         for &(row, v) in &r.plant_q_offset {
             if row >= dims.n_lambda {

@@ -128,6 +128,9 @@ pub struct RunResult {
     pub times: Vec<f64>,
     /// `x_0 … x_K`.
     pub states: Vec<Vec<f64>>,
+    /// The plant step after which the run stopped because the state left
+    /// ±`run.stop_above` (`None`: every step was simulated).
+    pub stopped_at_step: Option<usize>,
     /// `u_0 … u_{K−1}` as applied.
     pub inputs: Vec<Vec<f64>>,
     /// `λ_0 … λ_{K−1}` of the plant.
@@ -171,6 +174,7 @@ pub fn run(config: &ScenarioConfig, planner: &mut dyn Planner) -> Result<RunResu
     // A constant plant LCS is built once; the pivoting plant is re-linearized every step.
     let constant_plant =
         if plant_model.is_constant() { Some(plant_model.linearize(&x, &u)?) } else { None };
+    let mut stopped_at_step = None;
 
     for step in 0..run.steps {
         let t = step as f64 * run.plant_dt;
@@ -207,13 +211,20 @@ pub fn run(config: &ScenarioConfig, planner: &mut dyn Planner) -> Result<RunResu
         x = x_next;
         times.push((step + 1) as f64 * run.plant_dt);
         states.push(x.clone());
+        if let Some(limit) = run.stop_above
+            && x.iter().any(|v| !v.is_finite() || v.abs() > limit)
+        {
+            stopped_at_step = Some(step + 1);
+            break;
+        }
     }
-    let evaluation = evaluate(config, &times, &states, &solves);
+    let evaluation = evaluate(config, &times, &states, &solves, stopped_at_step.is_some());
     Ok(RunResult {
         config: config.clone(),
         method: planner.name(),
         times,
         states,
+        stopped_at_step,
         inputs,
         forces,
         solves,

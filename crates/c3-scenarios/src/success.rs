@@ -49,12 +49,14 @@ fn check(name: impl Into<String>, value: f64, limit: f64) -> Check {
     Check { name: name.into(), value, limit, pass: value <= limit }
 }
 
-/// Evaluates a run's samples `(times, states)` and its solve records.
+/// Evaluates a run's samples `(times, states)` and its solve records; `stopped` says that the
+/// run was cut short at `run.stop_above`, which fails it.
 pub(crate) fn evaluate(
     config: &ScenarioConfig,
     times: &[f64],
     states: &[Vec<f64>],
     solves: &[SolveRecord],
+    stopped: bool,
 ) -> Evaluation {
     let goal = &config.mpc.goal;
     let t_end = times.last().copied().unwrap_or(0.0);
@@ -112,6 +114,18 @@ pub(crate) fn evaluate(
             vec![check("max |x_i - goal| after the settling time", worst, tol)]
         }
     };
+    let mut checks = checks;
+    if stopped {
+        let limit = config.run.stop_above.unwrap_or(f64::NAN);
+        let worst = states.last().map_or(f64::NAN, |x| nan_max(x.iter().map(|v| v.abs())));
+        // Always failed: the run stopped because `worst` left the limit (or is NaN).
+        checks.push(Check {
+            name: "state within ±stop_above (the run stopped)".into(),
+            value: worst,
+            limit,
+            pass: false,
+        });
+    }
     Evaluation {
         success: checks.iter().all(|c| c.pass),
         checks,

@@ -205,3 +205,43 @@ fn delta_is_dropped_every_150_plant_steps_between_replans() {
     run(&cfg, &mut never).unwrap();
     assert!(never.resets.is_empty());
 }
+
+/// `run.stop_above` ends the run at the first state beyond it and fails the evaluation with
+/// a check of its own; the pivoting start has y = 1.36, so a limit of 1 stops after step 1.
+#[test]
+fn a_run_stops_once_the_state_leaves_stop_above() {
+    let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
+    cfg.run.steps = 300;
+    cfg.run.stop_above = Some(1.0);
+    let res = run(&cfg, &mut Constant(vec![0.0; 4])).unwrap();
+    assert_eq!(res.stopped_at_step, Some(1));
+    assert_eq!((res.times.len(), res.states.len(), res.inputs.len()), (2, 2, 1));
+    assert!(!res.evaluation.success);
+    let last = res.evaluation.checks.last().expect("checks");
+    assert!(last.name.contains("stop_above") && !last.pass, "{last:?}");
+    assert!(last.value > 1.0 && last.limit == 1.0, "{last:?}");
+}
+
+/// A limit the trajectory never reaches changes nothing.
+#[test]
+fn stop_above_beyond_the_trajectory_changes_nothing() {
+    let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
+    cfg.run.steps = 300;
+    let free = run(&cfg, &mut Constant(vec![0.0; 4])).unwrap();
+    cfg.run.stop_above = Some(1e6);
+    let capped = run(&cfg, &mut Constant(vec![0.0; 4])).unwrap();
+    assert_eq!(capped.stopped_at_step, None);
+    assert_eq!(free.states, capped.states);
+    assert_eq!(free.evaluation, capped.evaluation);
+}
+
+/// A limit that is not a positive number is rejected by name.
+#[test]
+fn a_bad_stop_above_is_a_typed_error() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
+        cfg.run.stop_above = Some(bad);
+        let err = run(&cfg, &mut Constant(vec![0.0; 4])).unwrap_err();
+        assert!(err.to_string().contains("run.stop_above"), "{bad}: {err}");
+    }
+}

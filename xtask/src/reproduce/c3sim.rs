@@ -18,6 +18,7 @@ use c3_scenarios::{
     ScenarioKind, c3_options, parse_method,
 };
 
+use crate::reproduce::aggregate::DIVERGED;
 use crate::reproduce::config::{Friction, Job, Scenario};
 use crate::reproduce::error::ReproduceError;
 use crate::reproduce::records::{
@@ -53,6 +54,7 @@ pub fn scenario_config(job: &Job) -> ScenarioConfig {
     config.run.steps = job.steps;
     config.run.noise_sigma = job.sigma;
     config.run.seed = job.seed;
+    config.run.stop_above = (!job.run_diverged).then_some(DIVERGED);
     config
 }
 

@@ -77,6 +77,12 @@ pub struct Job {
     pub steps: usize,
     /// Pivoting ground friction (ignored by finger gaiting).
     pub friction: Friction,
+    /// Simulate every plant step even after the state diverged (`--run-diverged`); by
+    /// default a run stops at the first state beyond
+    /// [`DIVERGED`](crate::reproduce::aggregate::DIVERGED), since no round after it counts
+    /// in any table and those rounds are the slowest.
+    #[serde(default)]
+    pub run_diverged: bool,
 }
 
 impl Job {
@@ -146,6 +152,8 @@ pub struct ReproduceConfig {
     pub threads: usize,
     /// Recompute every run even if its finished records are on disk.
     pub fresh: bool,
+    /// Keep simulating runs whose state diverged (see [`Job::run_diverged`]).
+    pub run_diverged: bool,
     /// Draw progress bars (on stderr).
     pub progress: bool,
 }
@@ -169,6 +177,7 @@ impl Default for ReproduceConfig {
             fg_steps: DEFAULT_FG_STEPS,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             fresh: false,
+            run_diverged: false,
             progress: true,
         }
     }
@@ -287,6 +296,7 @@ impl ReproduceConfig {
                         seed: self.first_seed + r as u64,
                         steps: self.steps,
                         friction: self.friction,
+                        run_diverged: self.run_diverged,
                     });
                 }
             }
@@ -300,6 +310,7 @@ impl ReproduceConfig {
                     seed: self.first_seed + r as u64,
                     steps: self.fg_steps,
                     friction: Friction::Report,
+                    run_diverged: self.run_diverged,
                 });
             }
         }

@@ -91,6 +91,10 @@ pub struct ReproduceArgs {
     /// Recompute every run, ignoring finished records.
     #[arg(long)]
     pub fresh: bool,
+    /// Keep simulating a run after its state diverged (some |x_i| > 1e3); by default it
+    /// stops there, since no later round counts in the tables.
+    #[arg(long)]
+    pub run_diverged: bool,
     /// No progress bars (one line per finished run instead).
     #[arg(long)]
     pub no_progress: bool,
@@ -152,6 +156,7 @@ impl ReproduceArgs {
             c.threads = v;
         }
         c.fresh = self.fresh;
+        c.run_diverged = self.run_diverged;
         c.progress = !self.no_progress;
         c
     }

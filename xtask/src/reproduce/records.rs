@@ -338,6 +338,7 @@ mod tests {
                 seed: 3,
                 steps: 70,
                 friction: crate::reproduce::config::Friction::Report,
+                run_diverged: false,
             },
             fingerprint: "test".into(),
             success: false,
