@@ -74,21 +74,7 @@ fn lazy_rlt_matches_the_whole_relaxation_on_random_problems() {
     let mut solved = 0;
     for k in 0..16 {
         let (n_x, nl, n_u) = (rng.random_range(1..=3), rng.random_range(2..=5), 1);
-        let nz = n_x + nl + n_u;
-        let mat = |rng: &mut StdRng, r: usize, c: usize| -> Vec<Vec<f64>> {
-            (0..r).map(|_| (0..c).map(|_| rng.random_range(-2.0..2.0)).collect()).collect()
-        };
-        let (e, f, h) = (mat(&mut rng, nl, n_x), mat(&mut rng, nl, nl), mat(&mut rng, nl, n_u));
-        let c: Vec<f64> = (0..nl).map(|_| rng.random_range(-2.0..2.0)).collect();
-        let u: Vec<Vec<f64>> = (0..nz)
-            .map(|i| {
-                (0..nz).map(|j| if i == j { rng.random_range(0.5..5.0) } else { 0.0 }).collect()
-            })
-            .collect();
-        let z: Vec<f64> = (0..nz).map(|_| rng.random_range(-3.0..3.0)).collect();
-        let json = serde_json::json!({"n_x": n_x, "n_lambda": nl, "n_u": n_u,
-            "E": e, "F": f, "H": h, "c": c, "U": u, "z": z});
-        let p: ProjectionProblem = serde_json::from_value(json).expect("valid problem");
+        let p = support::random_dense_projection(&mut rng, n_x, nl, n_u);
         let opt = support::exact_optimum(&p);
         if !opt.is_finite() {
             continue;

@@ -236,3 +236,27 @@ pub fn exact_optimum(p: &ProjectionProblem) -> f64 {
         CcSolver::new(&p.setup().cc_problem(), BnbSettings::default()).expect("B&B setup");
     solver.solve(p.z()).expect("B&B").objective
 }
+
+/// A seeded random projection with dense rows (every clique is all the variables): E, F, H and
+/// c uniform in [−2, 2), U diagonal in [0.5, 5), z uniform in [−3, 3).
+pub fn random_dense_projection(
+    rng: &mut rand::rngs::StdRng,
+    n_x: usize,
+    nl: usize,
+    n_u: usize,
+) -> ProjectionProblem {
+    use rand::Rng;
+    let nz = n_x + nl + n_u;
+    let mat = |rng: &mut rand::rngs::StdRng, r: usize, c: usize| -> Vec<Vec<f64>> {
+        (0..r).map(|_| (0..c).map(|_| rng.random_range(-2.0..2.0)).collect()).collect()
+    };
+    let (e, f, h) = (mat(rng, nl, n_x), mat(rng, nl, nl), mat(rng, nl, n_u));
+    let c: Vec<f64> = (0..nl).map(|_| rng.random_range(-2.0..2.0)).collect();
+    let u: Vec<Vec<f64>> = (0..nz)
+        .map(|i| (0..nz).map(|j| if i == j { rng.random_range(0.5..5.0) } else { 0.0 }).collect())
+        .collect();
+    let z: Vec<f64> = (0..nz).map(|_| rng.random_range(-3.0..3.0)).collect();
+    let json = serde_json::json!({"n_x": n_x, "n_lambda": nl, "n_u": n_u,
+        "E": e, "F": f, "H": h, "c": c, "U": u, "z": z});
+    serde_json::from_value(json).expect("valid problem")
+}

@@ -464,6 +464,14 @@ pub(crate) fn norm2(a: &Mat<f64>) -> f64 {
 mod tests {
     use super::*;
 
+    /// A seeded generator of uniform numbers in [−0.5, 0.5) (a 64-bit LCG).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        }
+    }
+
     /// λ_min lower bound of a symmetric matrix through the step-length path: max_step with
     /// L = I and D = A gives −1/λ_min when λ_min < 0.
     fn lower_bound_of(a: &Mat<f64>) -> f64 {
@@ -476,11 +484,7 @@ mod tests {
 
     #[test]
     fn min_eigenvalue_bound_matches_a_full_solver() {
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(7);
         for n in [1, 2, 3, 7, 25, 40] {
             let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
             let a = Mat::<f64>::from_fn(n, n, |i, j| g[(i, j)] + g[(j, i)]);
@@ -501,11 +505,7 @@ mod tests {
     /// the Laguerre bound must stay a lower bound and reach 1e-6 anyway.
     #[test]
     fn min_eigenvalue_bound_is_safe_on_repeated_eigenvalues() {
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(11);
         for (n, mult) in [(6, 2), (25, 3), (25, 8), (40, 5)] {
             // A = Q diag(λ) Qᵀ with λ_min = −1 repeated `mult` times.
             let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
@@ -524,11 +524,7 @@ mod tests {
     /// at most cap/2^levels below it (the bisection's invariant: lo feasible, hi not).
     #[test]
     fn coarse_step_brackets_the_exact_step() {
-        let mut seed = 5u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(5);
         for n in [1, 2, 5, 25, 35] {
             for trial in 0..6 {
                 let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
@@ -559,11 +555,7 @@ mod tests {
     /// The Cholesky test agrees with the sign of λ_min.
     #[test]
     fn positive_definite_test_matches_the_spectrum() {
-        let mut seed = 13u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(13);
         for n in [1, 3, 4, 9, 25, 35] {
             for shift in [-0.5, -0.05, 0.05, 0.5] {
                 let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
