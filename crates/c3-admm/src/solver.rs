@@ -702,6 +702,32 @@ mod tests {
         out
     }
 
+    /// The SDP projections update in place by rebuilding themselves for the new data
+    /// (`update_setup`, `update_like` for knots sharing knot 0's LCS); `sdp-tight` keeps its
+    /// lazy RLT working set, which may change the SDPs solved but not the rounded answer.
+    #[test]
+    fn sdp_projections_update_in_place_like_a_rebuild() {
+        let pts = pivot_points();
+        let n = pts.len();
+        for method in [ProjectionMethod::SdpLcp, ProjectionMethod::SdpTight] {
+            let opts = options(method, false, 1.1);
+            let shared = |s: usize| vec![pts[s % n].0.clone()];
+            let mut rebuilt = C3Solver::new(problem(shared(0), 4), opts.clone()).unwrap();
+            rebuilt.in_place = false;
+            run_sequence(
+                &opts,
+                4,
+                3,
+                shared,
+                |s, x| {
+                    rebuilt.set_lcs(shared(s)).unwrap();
+                    rebuilt.solve(x).unwrap()
+                },
+                &format!("{method}"),
+            );
+        }
+    }
+
     #[test]
     fn set_lcs_in_place_equals_a_fresh_solver_without_warm_start() {
         // Without warm starts a solve depends only on the data, so the solver carried
