@@ -39,6 +39,8 @@
 
 #[path = "sdp_bound.rs"]
 mod bound;
+#[path = "sdp_coords.rs"]
+mod coords;
 #[path = "sdp_relax.rs"]
 mod relax;
 #[path = "sdp_round.rs"]
@@ -56,7 +58,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{Projection, ProjectionSetup, ProjectionStats, ProjectionStatus};
 use crate::error::C3Error;
-use relax::{Layout, TightParts};
+use coords::Coordinates;
+use relax::{Layout, Space, TightParts};
 use round::{ModeRounder, Rounded};
 
 /// An SDP ready to solve, the box point of `sdp-tight`, and what its blocks 1.. are.
@@ -234,6 +237,17 @@ pub struct SdpSettings {
     pub optimality_eta: f64,
     /// The additions of `sdp-tight`. Default [`TightOptions::default`].
     pub tight: TightOptions,
+    /// Solve in complementarity coordinates: v = (λ, w_B), the forces and the slacks of a
+    /// basis B of the rows of [E H], with the directions of (x, u) that no row sees minimized
+    /// out in closed form. The relaxation's optimal value and (lifted back) its moment matrix
+    /// are those of the relaxation in δ — the report's Propositions 1 and 2 for `sdp-lcp` and
+    /// `sdp-miqp` — but the SDP is smaller (side 17 for 25 and 27 for 35 on pivoting, where
+    /// [E H] has rank 6 of 10) and its rows are unit entries; see the `sdp_coords` module.
+    /// Not used when a row of [E H] is nearly but not exactly dependent on the others, nor
+    /// by `sdp-tight`: its cost is in its many product rows, not in the side of X, and with
+    /// its lazy products it measured slower in these coordinates (more re-solves). Default
+    /// true.
+    pub reduce: bool,
 }
 
 /// The `ipm` section of a settings file over [`SdpSettings::default`]'s IPM settings:
@@ -263,6 +277,7 @@ impl Default for SdpSettings {
             exact_fallback: true,
             optimality_eta: DEFAULT_OPTIMALITY_ETA,
             tight: TightOptions::default(),
+            reduce: true,
         }
     }
 }
@@ -399,6 +414,9 @@ pub struct SdpProjection {
     kind: SdpRelaxationKind,
     settings: SdpSettings,
     layout: Layout,
+    /// The complementarity coordinates the SDP is solved in ([`SdpSettings::reduce`]);
+    /// `None` keeps δ.
+    coords: Option<Coordinates>,
     /// For `sdp-lcp` and `sdp-miqp` the constraints do not depend on z: the relaxation is
     /// built once (with z = 0) and only C is re-lifted per target.
     base: Option<(Relaxation, SdpProblem)>,
@@ -411,6 +429,13 @@ pub struct SdpProjection {
     /// `sdp-tight`'s lazy RLT working set (over `relax::rlt_pairs`), kept between calls.
     rlt_active: Vec<bool>,
     last: Option<SdpProjectionReport>,
+}
+
+fn space_of(layout: Layout, coords: Option<&Coordinates>) -> Space<'_> {
+    match coords {
+        Some(coords) => Space::Reduced { coords, offset: layout.offset },
+        None => Space::Original(layout),
+    }
 }
 
 fn setup_error(kind: SdpRelaxationKind, e: impl std::fmt::Display) -> C3Error {
@@ -441,10 +466,16 @@ impl SdpProjection {
         };
         let offset = if kind == SdpRelaxationKind::Miqp { setup.dims.n_lambda } else { 0 };
         let layout = Layout { dims: setup.dims, offset };
+        let coords = if settings.reduce && kind != SdpRelaxationKind::Tight {
+            Coordinates::new(&setup)
+        } else {
+            None
+        };
+        let space = space_of(layout, coords.as_ref());
         let zero = vec![0.0; nz];
         let base = match kind {
-            SdpRelaxationKind::Lcp => Some(relax::lcp_pop(&setup, &zero)),
-            SdpRelaxationKind::Miqp => Some(relax::miqp_pop(&setup, &zero)),
+            SdpRelaxationKind::Lcp => Some(relax::lcp_pop(&setup, space, &zero)),
+            SdpRelaxationKind::Miqp => Some(relax::miqp_pop(&setup, space, &zero)),
             SdpRelaxationKind::Tight => None,
         }
         .map(|pop| {
@@ -464,7 +495,7 @@ impl SdpProjection {
                     bounds: None,
                     order2: None,
                 };
-                let (r, index) = relax::tight_relaxation(&setup, &zero, &parts)
+                let (r, index) = relax::tight_relaxation(&setup, space, &zero, &parts)
                     .map_err(|e| setup_error(kind, e))?;
                 let sdp = r.sdp().clone();
                 Some((r, sdp, index))
@@ -483,6 +514,7 @@ impl SdpProjection {
             kind,
             settings,
             layout,
+            coords,
             base,
             tight_base,
             u_inv_diag,
@@ -490,6 +522,23 @@ impl SdpProjection {
             rlt_active: Vec::new(),
             last: None,
         })
+    }
+
+    /// The variables the SDP is solved in.
+    fn space(&self) -> Space<'_> {
+        space_of(self.layout, self.coords.as_ref())
+    }
+
+    /// The report's variables (δ, after s for `sdp-miqp`).
+    fn original(&self) -> Space<'_> {
+        Space::Original(self.layout)
+    }
+
+    /// Whether the SDP is solved in complementarity coordinates (see
+    /// [`SdpSettings::reduce`]): false when that setting is off, for `sdp-tight`, and when a
+    /// row of [E H] is nearly but not exactly dependent.
+    pub fn reduced(&self) -> bool {
+        self.coords.is_some()
     }
 
     /// Which relaxation this solves.
@@ -514,11 +563,18 @@ impl SdpProjection {
     pub fn relaxation(&mut self, target: &[f64]) -> Result<Relaxation, C3Error> {
         let z = self.target_z(target)?;
         match self.kind {
-            SdpRelaxationKind::Lcp => Relaxation::new(&relax::lcp_pop(&self.setup, &z), 1),
-            SdpRelaxationKind::Miqp => Relaxation::new(&relax::miqp_pop(&self.setup, &z), 1),
+            SdpRelaxationKind::Lcp => {
+                Relaxation::new(&relax::lcp_pop(&self.setup, self.original(), &z), 1)
+            }
+            SdpRelaxationKind::Miqp => {
+                Relaxation::new(&relax::miqp_pop(&self.setup, self.original(), &z), 1)
+            }
             SdpRelaxationKind::Tight => {
-                let (relaxation, _) =
-                    self.tight_relaxation(&z).map_err(|e| setup_error(self.kind, e))?;
+                let (boxed, _) = self.tight_box(&z).map_err(|e| setup_error(self.kind, e))?;
+                let order2 = self.settings.tight.order2;
+                let (relaxation, _) = self
+                    .tight_build(self.original(), &z, boxed.as_ref(), order2, None)
+                    .map_err(|e| setup_error(self.kind, e))?;
                 return Ok(relaxation);
             }
         }
@@ -556,7 +612,7 @@ impl SdpProjection {
         order2: bool,
     ) -> Result<(Relaxation, Option<Rounded>), String> {
         let (boxed, warm) = self.tight_box(z)?;
-        let (relaxation, _) = self.tight_build(z, boxed.as_ref(), order2, None)?;
+        let (relaxation, _) = self.tight_build(self.space(), z, boxed.as_ref(), order2, None)?;
         Ok((relaxation, warm))
     }
 
@@ -582,6 +638,7 @@ impl SdpProjection {
     /// products of `rlt_mask` (all with `None`), and each product's constraint index.
     fn tight_build(
         &self,
+        space: Space<'_>,
         z: &[f64],
         boxed: Option<&TrustBox>,
         order2: bool,
@@ -596,7 +653,7 @@ impl SdpProjection {
             bounds: boxed.map(|(l, h, w)| (l.as_slice(), h.as_slice(), w.as_slice())),
             order2: order2.then_some(t.order2_max_clique),
         };
-        relax::tight_relaxation(&self.setup, z, &parts).map_err(|e| e.to_string())
+        relax::tight_relaxation(&self.setup, space, z, &parts).map_err(|e| e.to_string())
     }
 
     /// Whether this projection generates `sdp-tight`'s RLT products lazily.
@@ -613,7 +670,7 @@ impl SdpProjection {
         if self.rlt_active.len() != pairs.len() {
             self.rlt_active = vec![false; pairs.len()];
         }
-        let lifted: Vec<Vec<f64>> = relax::tight_rows(&self.setup)
+        let lifted: Vec<Vec<f64>> = relax::tight_rows(&self.setup, self.space())
             .into_iter()
             .map(|r| std::iter::once(r.constant).chain(r.coeffs).collect())
             .collect();
@@ -626,7 +683,8 @@ impl SdpProjection {
             let (sdp, index) = match (&self.tight_base, &boxed) {
                 (Some(base), None) => self.tight_subset(base, z, &mask)?,
                 _ => {
-                    let (r, index) = self.tight_build(z, boxed.as_ref(), false, Some(&mask))?;
+                    let (r, index) =
+                        self.tight_build(self.space(), z, boxed.as_ref(), false, Some(&mask))?;
                     (r.sdp().clone(), index)
                 }
             };
@@ -690,7 +748,7 @@ impl SdpProjection {
         mask: &[bool],
     ) -> Result<(SdpProblem, Vec<Option<usize>>), String> {
         let (relaxation, whole, index) = base;
-        let objective = relax::objective(&self.setup, self.layout, z);
+        let objective = self.space().objective(&self.setup, z);
         let (mut c, c0) = relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
         c.add_entry(0, 0, c0);
         let mut keep = vec![true; whole.constraints.len()];
@@ -745,7 +803,7 @@ impl SdpProjection {
     fn sdp_for(&mut self, z: &[f64]) -> Result<BuiltSdp, String> {
         match &self.base {
             Some((relaxation, base)) => {
-                let objective = relax::objective(&self.setup, self.layout, z);
+                let objective = self.space().objective(&self.setup, z);
                 let (mut c, c0): (SymMatrix, f64) =
                     relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
                 c.add_entry(0, 0, c0);
@@ -880,7 +938,13 @@ impl SdpProjection {
                 rep.ipm_iterations = iterations;
             }
             if matches!(sol.status, SdpStatus::Optimal | SdpStatus::Inaccurate) {
-                spectrum = bound::moment_spectrum(&sol.x_blocks[0], self.settings.rank_tol);
+                spectrum = match &self.coords {
+                    Some(c) => {
+                        let full = c.lift(&sol.x_blocks[0], &z, self.layout.offset);
+                        bound::moment_spectrum(&full, self.settings.rank_tol)
+                    }
+                    None => bound::moment_spectrum(&sol.x_blocks[0], self.settings.rank_tol),
+                };
             }
         }
         if let Some(sp) = &spectrum {
@@ -924,7 +988,17 @@ impl SdpProjection {
                 let nl = self.setup.dims.n_lambda;
                 let (lo, hi) = bound::trust_box(&z, &self.u_inv_diag, r.objective, n_x..n_x + nl);
                 let extra = if self.kind == SdpRelaxationKind::Miqp { nl as f64 } else { 0.0 };
-                let trace = 1.0 + extra + bound::box_norm_sq(&lo, &hi);
+                // In coordinates v = (λ, w_B): the forces' box and the basis rows' caps.
+                let v_norm_sq = match &self.coords {
+                    Some(c) => {
+                        let caps = self.row_caps(&lo, &hi);
+                        let lam = n_x..n_x + nl;
+                        bound::box_norm_sq(&lo[lam.clone()], &hi[lam])
+                            + c.basis().iter().map(|&i| caps[i] * caps[i]).sum::<f64>()
+                    }
+                    None => bound::box_norm_sq(&lo, &hi),
+                };
+                let trace = 1.0 + extra + v_norm_sq;
                 // One trace bound per block; a block of unknown kind leaves no safe bound.
                 let traces: Option<Vec<f64>> = std::iter::once(Some(trace))
                     .chain(bases.iter().map(|k| bound::block_trace_bound(k, &lo, &hi)))
@@ -1055,7 +1129,8 @@ mod tests {
     use lcs_model::Dims;
 
     /// The per-target path (constraints built once, C re-lifted) emits the same SDP as a
-    /// relaxation built from scratch for that target.
+    /// relaxation built from scratch for that target, in δ and in complementarity
+    /// coordinates.
     #[test]
     fn relifting_c_matches_a_fresh_relaxation() {
         let dims = Dims { n_x: 2, n_lambda: 2, n_u: 1 };
@@ -1066,11 +1141,25 @@ mod tests {
         let setup =
             ProjectionSetup::new(dims, e, f, h, vec![-0.5, 0.25], u, false, 20.0).expect("setup");
         let z = [0.3, -1.2, 0.8, -0.4, 2.0];
-        for kind in [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp] {
-            let mut p =
-                SdpProjection::new(setup.clone(), kind, SdpSettings::default()).expect("new");
+        for (kind, reduce) in [
+            (SdpRelaxationKind::Lcp, false),
+            (SdpRelaxationKind::Miqp, false),
+            (SdpRelaxationKind::Lcp, true),
+            (SdpRelaxationKind::Miqp, true),
+        ] {
+            let settings = SdpSettings { reduce, ..SdpSettings::default() };
+            let mut p = SdpProjection::new(setup.clone(), kind, settings).expect("new");
+            assert_eq!(p.reduced(), reduce);
             let (fast, _, _) = p.sdp_for(&z).expect("sdp");
-            let fresh = p.relaxation(&z).expect("relaxation").sdp().clone();
+            let fresh = match kind {
+                _ if !reduce => p.relaxation(&z).expect("relaxation"),
+                SdpRelaxationKind::Lcp => {
+                    Relaxation::new(&relax::lcp_pop(&p.setup, p.space(), &z), 1).expect("lcp")
+                }
+                _ => Relaxation::new(&relax::miqp_pop(&p.setup, p.space(), &z), 1).expect("miqp"),
+            }
+            .sdp()
+            .clone();
             let mut a = fast.c_blocks[0].to_dense();
             a[(0, 0)] += fast.offset;
             let mut b = fresh.c_blocks[0].to_dense();

@@ -9,6 +9,7 @@ use lcs_model::Dims;
 use moment_relax::{AffineForm, Monomial, Polynomial, Pop, RelaxError, RelaxOptions, Relaxation};
 
 use super::ProjectionSetup;
+use super::coords::Coordinates;
 
 /// Where δ = (x, λ, u) sits among the POP's variables: at `offset` (0 for `sdp-lcp` and
 /// `sdp-tight`; n_λ for `sdp-miqp`, whose variables are (s, x, λ, u) so that the moment
@@ -33,6 +34,68 @@ impl Layout {
     /// POP index of λ_i.
     pub(crate) fn lambda(&self, i: usize) -> usize {
         self.offset + self.dims.n_x + i
+    }
+}
+
+/// The variables a POP is written in: δ itself (at a [`Layout`]), or the complementarity
+/// coordinates v = (λ, w_B) of the `sdp_coords` module after `offset` leading variables
+/// (the s of `sdp-miqp`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Space<'a> {
+    Original(Layout),
+    Reduced { coords: &'a Coordinates, offset: usize },
+}
+
+impl Space<'_> {
+    /// Number of POP variables.
+    pub(crate) fn n(&self) -> usize {
+        match self {
+            Space::Original(l) => l.n(),
+            Space::Reduced { coords, offset } => offset + coords.n_v(),
+        }
+    }
+
+    /// wᵢ as an affine form on the POP's variables.
+    pub(crate) fn w(&self, setup: &ProjectionSetup, i: usize) -> AffineForm {
+        match self {
+            Space::Original(l) => slack_form(setup, *l, i),
+            Space::Reduced { coords, offset } => {
+                let (c0, a) = coords.w_form(i);
+                let mut coeffs = vec![0.0; *offset];
+                coeffs.extend_from_slice(a);
+                AffineForm::new(c0, coeffs)
+            }
+        }
+    }
+
+    /// λᵢ as an affine form on the POP's variables (λ leads v, as it follows x in δ).
+    pub(crate) fn lambda(&self, i: usize) -> AffineForm {
+        match self {
+            Space::Original(l) => lambda_form(*l, i),
+            Space::Reduced { offset, .. } => AffineForm::var(self.n(), offset + i),
+        }
+    }
+
+    /// The objective: (δ − z)ᵀU(δ − z), or its minimum over the eliminated directions.
+    pub(crate) fn objective(&self, setup: &ProjectionSetup, z: &[f64]) -> Polynomial {
+        match self {
+            Space::Original(l) => objective(setup, *l, z),
+            Space::Reduced { coords, offset } => {
+                let (s, g, c0) = coords.objective(z);
+                let nv = coords.n_v();
+                let v = |i: usize| (offset + i) as u16;
+                let mut terms = Vec::with_capacity(nv * (nv + 3) / 2 + 1);
+                for i in 0..nv {
+                    terms.push((Monomial::var(v(i)), 2.0 * g[i]));
+                    terms.push((Monomial::from_vars(vec![v(i); 2]), s[(i, i)]));
+                    for j in i + 1..nv {
+                        terms.push((Monomial::from_vars(vec![v(i), v(j)]), 2.0 * s[(i, j)]));
+                    }
+                }
+                terms.push((Monomial::one(), c0));
+                Polynomial::from_terms(terms)
+            }
+        }
     }
 }
 
@@ -85,21 +148,20 @@ pub(crate) fn lambda_form(layout: Layout, i: usize) -> AffineForm {
 }
 
 /// Proposition 1 (LCP-based SDP): rows wᵢ ≥ 0 (i = 1..n_λ, the report's A₁,ᵢ), then λᵢ ≥ 0
-/// (A₂,ᵢ), and the single summed equation λᵀw = 0 (A₃); no bounds.
-pub(crate) fn lcp_pop(setup: &ProjectionSetup, z: &[f64]) -> Pop {
-    let layout = Layout { dims: setup.dims, offset: 0 };
+/// (A₂,ᵢ), and the single summed equation λᵀw = 0 (A₃); no bounds. In
+/// `Space::Original(Layout { offset: 0, .. })` these are the report's variables.
+pub(crate) fn lcp_pop(setup: &ProjectionSetup, space: Space<'_>, z: &[f64]) -> Pop {
     let nl = setup.dims.n_lambda;
-    let mut pop = Pop::new(layout.n(), objective(setup, layout, z));
+    let mut pop = Pop::new(space.n(), space.objective(setup, z));
     for i in 0..nl {
-        pop = pop.inequality(slack_form(setup, layout, i).to_polynomial());
+        pop = pop.inequality(space.w(setup, i).to_polynomial());
     }
     for i in 0..nl {
-        pop = pop.inequality(lambda_form(layout, i).to_polynomial());
+        pop = pop.inequality(space.lambda(i).to_polynomial());
     }
     let mut comp = Polynomial::zero();
     for i in 0..nl {
-        comp = comp
-            + lambda_form(layout, i).to_polynomial() * slack_form(setup, layout, i).to_polynomial();
+        comp = comp + space.lambda(i).to_polynomial() * space.w(setup, i).to_polynomial();
     }
     if nl > 0 {
         pop = pop.equality(comp);
@@ -107,26 +169,26 @@ pub(crate) fn lcp_pop(setup: &ProjectionSetup, z: &[f64]) -> Pop {
     pop
 }
 
-/// Proposition 2 (MIQP-based SDP) on (s, x, λ, u): Msᵢ − wᵢ ≥ 0 (the report's D₁,ᵢ with
-/// the sign turned so the row reads g ≥ 0), wᵢ ≥ 0 (D₂,ᵢ), M(1 − sᵢ) − λᵢ ≥ 0 (D₃,ᵢ),
-/// λᵢ ≥ 0 (D₄,ᵢ), and sᵢ² − sᵢ = 0 (D₅,ᵢ); no bounds.
-pub(crate) fn miqp_pop(setup: &ProjectionSetup, z: &[f64]) -> Pop {
+/// Proposition 2 (MIQP-based SDP) on (s, x, λ, u) (or (s, v)): Msᵢ − wᵢ ≥ 0 (the report's
+/// D₁,ᵢ with the sign turned so the row reads g ≥ 0), wᵢ ≥ 0 (D₂,ᵢ), M(1 − sᵢ) − λᵢ ≥ 0
+/// (D₃,ᵢ), λᵢ ≥ 0 (D₄,ᵢ), and sᵢ² − sᵢ = 0 (D₅,ᵢ); no bounds. The space's offset must be
+/// n_λ (s first).
+pub(crate) fn miqp_pop(setup: &ProjectionSetup, space: Space<'_>, z: &[f64]) -> Pop {
     let nl = setup.dims.n_lambda;
-    let layout = Layout { dims: setup.dims, offset: nl };
     let m = setup.big_m;
     let s = |i: usize| Polynomial::var(i as u16);
-    let mut pop = Pop::new(layout.n(), objective(setup, layout, z));
+    let mut pop = Pop::new(space.n(), space.objective(setup, z));
     for i in 0..nl {
-        pop = pop.inequality(m * s(i) - slack_form(setup, layout, i).to_polynomial());
+        pop = pop.inequality(m * s(i) - space.w(setup, i).to_polynomial());
     }
     for i in 0..nl {
-        pop = pop.inequality(slack_form(setup, layout, i).to_polynomial());
+        pop = pop.inequality(space.w(setup, i).to_polynomial());
     }
     for i in 0..nl {
-        pop = pop.inequality(m - m * s(i) - lambda_form(layout, i).to_polynomial());
+        pop = pop.inequality(m - m * s(i) - space.lambda(i).to_polynomial());
     }
     for i in 0..nl {
-        pop = pop.inequality(lambda_form(layout, i).to_polynomial());
+        pop = pop.inequality(space.lambda(i).to_polynomial());
     }
     for i in 0..nl {
         pop = pop.equality(&s(i) * &s(i) - s(i));
@@ -211,13 +273,9 @@ fn add_order2_block(
 }
 
 /// The nonnegative rows of `sdp-tight`: w₁..w_{n_λ}, then λ₁..λ_{n_λ}.
-pub(crate) fn tight_rows(setup: &ProjectionSetup) -> Vec<AffineForm> {
-    let layout = Layout { dims: setup.dims, offset: 0 };
+pub(crate) fn tight_rows(setup: &ProjectionSetup, space: Space<'_>) -> Vec<AffineForm> {
     let nl = setup.dims.n_lambda;
-    (0..nl)
-        .map(|i| slack_form(setup, layout, i))
-        .chain((0..nl).map(|i| lambda_form(layout, i)))
-        .collect()
+    (0..nl).map(|i| space.w(setup, i)).chain((0..nl).map(|i| space.lambda(i))).collect()
 }
 
 /// The RLT products of `sdp-tight`, as pairs (a, b), a < b, of indices into
@@ -239,16 +297,23 @@ pub(crate) fn rlt_pairs(nl: usize, per_pair: bool) -> Vec<(usize, usize)> {
 /// `sdp-tight`: the rows of Proposition 1 with per-pair equalities λᵢwᵢ = 0 instead of (or
 /// besides) the summed one, RLT products of pairs of rows from {λ ≥ 0, w ≥ 0} (all, or the
 /// subset `parts.rlt_mask`), and the trust-box bounds with their products. Also returns,
-/// for each product of [`rlt_pairs`], the index of its constraint in the emitted SDP.
+/// for each product of [`rlt_pairs`], the index of its constraint in the emitted SDP. The
+/// box and the order-2 blocks are over δ: with them the space must be
+/// `Space::Original` (offset 0).
 pub(crate) fn tight_relaxation(
     setup: &ProjectionSetup,
+    space: Space<'_>,
     z: &[f64],
     parts: &TightParts<'_>,
 ) -> Result<(Relaxation, Vec<Option<usize>>), RelaxError> {
     let layout = Layout { dims: setup.dims, offset: 0 };
+    debug_assert!(
+        matches!(space, Space::Original(l) if l.offset == 0)
+            || (parts.bounds.is_none() && parts.order2.is_none())
+    );
     let nl = setup.dims.n_lambda;
-    let mut pop = Pop::new(layout.n(), objective(setup, layout, z));
-    let rows = tight_rows(setup);
+    let mut pop = Pop::new(space.n(), space.objective(setup, z));
+    let rows = tight_rows(setup, space);
     for r in &rows {
         pop = pop.inequality(r.to_polynomial());
     }

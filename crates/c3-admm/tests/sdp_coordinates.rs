@@ -1,0 +1,126 @@
+//! `sdp-lcp` and `sdp-miqp` solved in complementarity coordinates (`SdpSettings::reduce`,
+//! the default) give the relaxation of the report's variables: the same SDP value and lower
+//! bound as the solve in δ, on a smaller SDP, on the public data and on random problems
+//! with dependent rows of [E H].
+
+mod support;
+
+use c3_admm::ProjectionProblem;
+use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings};
+use proptest::prelude::*;
+
+const KINDS: [SdpRelaxationKind; 2] = [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp];
+
+/// (SDP dual value, certified lower bound, side of X, reduced?) of one solve.
+fn solve(
+    p: &ProjectionProblem,
+    kind: SdpRelaxationKind,
+    reduce: bool,
+) -> (f64, Option<f64>, usize, bool) {
+    let settings = SdpSettings { reduce, ..SdpSettings::default() };
+    let mut proj = SdpProjection::new(p.setup().clone(), kind, settings).expect("setup");
+    let rep = proj.solve(p.z());
+    assert!(rep.status.is_success(), "{kind:?} reduce={reduce}: {:?}", rep.status);
+    (rep.sdp_dual, rep.lower_bound, rep.sdp_size.0, proj.reduced())
+}
+
+/// Both solves agree on the SDP value (to the IPM's tolerance) and on the certified bound,
+/// neither bound exceeds the exact optimum, and the reduced SDP is never larger.
+/// Returns the side of `sdp-lcp`'s reduced X, if reduced.
+fn agree(p: &ProjectionProblem, opt: f64, what: &str) -> Result<Option<usize>, String> {
+    let mut side = None;
+    for kind in KINDS {
+        let (d_full, lb_full, n_full, r_full) = solve(p, kind, false);
+        let (d_red, lb_red, n_red, r_red) = solve(p, kind, true);
+        if r_full {
+            return Err(format!("{what} {kind:?}: reduce = false still reduced"));
+        }
+        let tol = 1e-6 * (1.0 + d_full.abs());
+        if (d_full - d_red).abs() > tol {
+            return Err(format!("{what} {kind:?}: SDP value {d_red} vs {d_full} in δ"));
+        }
+        let opt_tol = 1e-7 * (1.0 + opt.abs());
+        for lb in [lb_full, lb_red].into_iter().flatten() {
+            if lb > opt + opt_tol {
+                return Err(format!("{what} {kind:?}: lower bound {lb} above the optimum {opt}"));
+            }
+        }
+        if let (Some(a), Some(b)) = (lb_full, lb_red)
+            && (a - b).abs() > 1e-6 * (1.0 + a.abs())
+        {
+            return Err(format!("{what} {kind:?}: bound {b} vs {a} in δ"));
+        }
+        if r_red && n_red > n_full {
+            return Err(format!("{what} {kind:?}: reduced side {n_red} > {n_full}"));
+        }
+        if kind == SdpRelaxationKind::Lcp && r_red {
+            side = Some(n_red);
+        }
+    }
+    Ok(side)
+}
+
+#[test]
+fn public_projections_match_the_relaxation_in_delta() {
+    for (file, reduced_side) in
+        [("pivot_projections_public.json", 17), ("finger_projections_public.json", 0)]
+    {
+        let cases = support::load_projections(file);
+        for (k, (p, opt)) in cases.iter().enumerate().step_by(2) {
+            let side = agree(p, *opt, &format!("{file}[{k}]")).unwrap_or_else(|e| panic!("{e}"));
+            // Pivoting's [E H] has rank 6 of 10: X over [1, λ, w_B] has side 1 + 10 + 6.
+            if reduced_side > 0 {
+                assert_eq!(side, Some(reduced_side), "{file}[{k}]");
+            }
+        }
+    }
+}
+
+/// Random projections whose [E H] has exactly dependent rows (a mirrored row, a zero row
+/// and a sum of two rows, as contacts give) on top of random ones.
+fn dependent_problem() -> impl Strategy<Value = ProjectionProblem> {
+    (1usize..=3, 1usize..=2, 0usize..=2).prop_flat_map(|(n_x, n_free, n_u)| {
+        let nl = n_free + 3;
+        let nz = n_x + nl + n_u;
+        (
+            prop::collection::vec(-2.0f64..2.0, n_free * (n_x + n_u)),
+            prop::collection::vec(-2.0f64..2.0, nl * nl),
+            prop::collection::vec(-2.0f64..2.0, nl),
+            prop::collection::vec(0.1f64..10.0, nz),
+            prop::collection::vec(-3.0f64..3.0, nz),
+        )
+            .prop_map(move |(a, f, c, ud, z)| {
+                let np = n_x + n_u;
+                let mut rows: Vec<Vec<f64>> =
+                    (0..n_free).map(|i| a[i * np..(i + 1) * np].to_vec()).collect();
+                rows.push(rows[0].iter().map(|v| -v).collect());
+                rows.push(vec![0.0; np]);
+                let last = rows[n_free - 1].clone();
+                rows.push(rows[0].iter().zip(&last).map(|(p, q)| p + q).collect());
+                let e: Vec<Vec<f64>> = rows.iter().map(|r| r[..n_x].to_vec()).collect();
+                let h: Vec<Vec<f64>> = rows.iter().map(|r| r[n_x..].to_vec()).collect();
+                let f: Vec<Vec<f64>> = (0..nl).map(|i| f[i * nl..(i + 1) * nl].to_vec()).collect();
+                let u: Vec<Vec<f64>> = (0..nz)
+                    .map(|i| (0..nz).map(|j| if i == j { ud[i] } else { 0.0 }).collect())
+                    .collect();
+                let json = serde_json::json!({"n_x": n_x, "n_lambda": nl, "n_u": n_u,
+                    "E": e, "F": f, "H": h, "c": c, "U": u, "z": z});
+                serde_json::from_value::<ProjectionProblem>(json).expect("valid problem")
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_dependent_rows_match_the_relaxation_in_delta(p in dependent_problem()) {
+        let opt = support::exact_optimum(&p);
+        prop_assume!(opt.is_finite());
+        agree(&p, opt, "random").map_err(TestCaseError::fail)?;
+        let settings = SdpSettings::default();
+        let proj = SdpProjection::new(p.setup().clone(), SdpRelaxationKind::Lcp, settings)
+            .expect("setup");
+        prop_assert!(proj.reduced(), "exactly dependent rows must not block the reduction");
+    }
+}
