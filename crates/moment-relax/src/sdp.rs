@@ -120,7 +120,7 @@ impl SymMatrix {
         s
     }
 
-    fn validate(&self, field: &str, dim: usize) -> Result<(), RelaxError> {
+    pub(crate) fn validate(&self, field: &str, dim: usize) -> Result<(), RelaxError> {
         if self.dim != dim {
             return Err(RelaxError::Shape {
                 field: field.into(),

@@ -66,3 +66,41 @@ fn random_strictly_feasible_sdps_converge_with_small_kkt_residuals() {
     }
     assert!(optimal >= 54, "only {optimal} of 60 reached the tolerances");
 }
+
+/// A workspace reused with a new objective (`IpmWorkspace::set_objective`) solves exactly as
+/// a workspace built for the new SDP: the same iterates bit for bit, with and without the
+/// row scaling; bad objectives are typed errors.
+#[test]
+fn a_workspace_with_a_new_objective_solves_as_a_fresh_one() {
+    use moment_relax::{IpmSettings, IpmWorkspace};
+    for scale in [true, false] {
+        let settings = IpmSettings { scale, ..IpmSettings::default() };
+        for seed in 0..12 {
+            let first = common::random_sdp(seed);
+            let mut second = first.clone();
+            let mut r = common::rng(100 + seed);
+            for (b, &n) in first.blocks.iter().enumerate() {
+                second.c_blocks[b] = common::random_sym(&mut r, n);
+            }
+            second.offset = 0.5;
+            let mut ws = IpmWorkspace::new(&first, &settings).unwrap();
+            let _ = ws.solve();
+            ws.set_objective(&second.c_blocks, &second.c_lin, second.offset).unwrap();
+            let reused = ws.solve();
+            let fresh = IpmWorkspace::new(&second, &settings).unwrap().solve();
+            assert_eq!(reused.status, fresh.status, "seed {seed}");
+            assert_eq!(reused.iterations, fresh.iterations, "seed {seed}");
+            assert_eq!(reused.y, fresh.y, "seed {seed}");
+            assert_eq!(reused.x_blocks, fresh.x_blocks, "seed {seed}");
+            assert_eq!(reused.primal_objective.to_bits(), fresh.primal_objective.to_bits());
+            assert_eq!(reused.dual_objective.to_bits(), fresh.dual_objective.to_bits());
+        }
+    }
+    let p = common::random_sdp(3);
+    let mut ws = IpmWorkspace::new(&p, &IpmSettings::default()).unwrap();
+    assert!(ws.set_objective(&p.c_blocks[..0], &p.c_lin, 0.0).is_err());
+    assert!(ws.set_objective(&p.c_blocks, &p.c_lin, f64::NAN).is_err());
+    let mut wrong = p.c_blocks.clone();
+    wrong[0] = SymMatrix::zeros(p.blocks[0] + 1);
+    assert!(ws.set_objective(&wrong, &p.c_lin, 0.0).is_err());
+}

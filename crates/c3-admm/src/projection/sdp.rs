@@ -51,8 +51,8 @@ use std::time::Instant;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use moment_relax::{
-    BlockKind, IpmSettings, NativeIpm, Relaxation, Residuals, SdpProblem, SdpSolver, SdpStatus,
-    SymMatrix,
+    BlockKind, IpmSettings, IpmWorkspace, NativeIpm, Relaxation, Residuals, SdpProblem, SdpSolver,
+    SdpStatus, SymMatrix,
 };
 use serde::{Deserialize, Serialize};
 
@@ -407,6 +407,24 @@ pub struct SdpProjectionReport {
     pub time_s: f64,
 }
 
+/// The interior-point workspace of `sdp-lcp`'s and `sdp-miqp`'s SDP, whose constraints do
+/// not depend on the target: each projection only replaces its objective. A clone starts
+/// without one (it is rebuilt at the first solve).
+#[derive(Default)]
+struct IpmCache(Option<Box<IpmWorkspace>>);
+
+impl Clone for IpmCache {
+    fn clone(&self) -> Self {
+        Self(None)
+    }
+}
+
+impl std::fmt::Debug for IpmCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() { "IpmCache(built)" } else { "IpmCache(empty)" })
+    }
+}
+
 /// An SDP projection for one knot: set up once for (E, F, H, c, U), called per target.
 #[derive(Debug, Clone)]
 pub struct SdpProjection {
@@ -428,6 +446,8 @@ pub struct SdpProjection {
     rounder: ModeRounder,
     /// `sdp-tight`'s lazy RLT working set (over `relax::rlt_pairs`), kept between calls.
     rlt_active: Vec<bool>,
+    /// The workspace of `base`'s SDP.
+    ipm: IpmCache,
     last: Option<SdpProjectionReport>,
 }
 
@@ -520,6 +540,7 @@ impl SdpProjection {
             u_inv_diag,
             rounder,
             rlt_active: Vec::new(),
+            ipm: IpmCache::default(),
             last: None,
         })
     }
@@ -823,6 +844,15 @@ impl SdpProjection {
     /// flag says whether the retry's solution is returned.
     fn solve_sdp(&self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
         let sol = NativeIpm::new(self.settings.ipm.clone()).solve(sdp).ok();
+        self.retry_failed(sdp, sol)
+    }
+
+    /// The retry of [`Self::solve_sdp`] with the row scaling toggled, if `sol` failed.
+    fn retry_failed(
+        &self,
+        sdp: &SdpProblem,
+        sol: Option<moment_relax::SdpSolution>,
+    ) -> (Option<moment_relax::SdpSolution>, bool) {
         if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed) {
             let ipm = IpmSettings { scale: !self.settings.ipm.scale, ..self.settings.ipm.clone() };
             let retry = NativeIpm::new(ipm).solve(sdp).ok();
@@ -831,6 +861,27 @@ impl SdpProjection {
             }
         }
         (sol, false)
+    }
+
+    /// [`Self::solve_sdp`] for the SDP of `base` with the target's objective: the cached
+    /// workspace only takes the new objective (bit for bit the solve of a fresh one).
+    fn solve_fixed(&mut self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
+        let t0 = Instant::now();
+        let sol = match &mut self.ipm.0 {
+            Some(ws) => {
+                ws.set_objective(&sdp.c_blocks, &sdp.c_lin, sdp.offset).ok().map(|()| ws.solve())
+            }
+            None => IpmWorkspace::new(sdp, &self.settings.ipm).ok().map(|mut ws| {
+                let sol = ws.solve();
+                self.ipm.0 = Some(Box::new(ws));
+                sol
+            }),
+        }
+        .map(|mut s| {
+            s.solve_time_s = t0.elapsed().as_secs_f64();
+            s
+        });
+        self.retry_failed(sdp, sol)
     }
 
     /// Projects `target` (only its (x, λ, u) part is read) and returns the full report. A
@@ -908,7 +959,8 @@ impl SdpProjection {
                     (sdp1, sol1)
                 })
             };
-            let (mut sol, retried) = self.solve_sdp(&sdp);
+            let (mut sol, retried) =
+                if self.base.is_some() { self.solve_fixed(&sdp) } else { self.solve_sdp(&sdp) };
             rep.ipm_retried = retried;
             rep.sdp_solves = 1 + usize::from(retried) + usize::from(order1.is_some());
             if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)
@@ -1170,6 +1222,35 @@ mod tests {
                 }
             }
             assert_eq!(fast.constraints, fresh.constraints, "{kind:?}");
+        }
+    }
+
+    /// A projector's second target reuses its IPM workspace and answers bit for bit as a
+    /// fresh projector does.
+    #[test]
+    fn a_reused_workspace_answers_as_a_fresh_projector() {
+        let dims = Dims { n_x: 2, n_lambda: 3, n_u: 1 };
+        let e = Mat::from_fn(3, 2, |i, j| (i + 2 * j) as f64 * 0.4 - 0.7);
+        let f = Mat::from_fn(3, 3, |i, j| if i == j { 1.5 } else { 0.2 * (i as f64 - j as f64) });
+        let h = Mat::from_fn(3, 1, |i, _| 0.5 - 0.3 * i as f64);
+        let u = Mat::from_fn(6, 6, |i, j| if i == j { 1.0 + 0.5 * i as f64 } else { 0.0 });
+        let setup = ProjectionSetup::new(dims, e, f, h, vec![-0.5, 0.25, 0.1], u, false, 50.0)
+            .expect("setup");
+        let z1 = [0.3, -1.2, 0.8, -0.4, 1.0, 0.2];
+        let z2 = [-0.6, 0.4, -0.3, 0.9, -0.2, 0.7];
+        for kind in [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp] {
+            let mut reused =
+                SdpProjection::new(setup.clone(), kind, SdpSettings::default()).expect("new");
+            let _ = reused.solve(&z1);
+            assert!(reused.ipm.0.is_some(), "{kind:?}: no workspace kept");
+            let a = reused.solve(&z2);
+            let b = SdpProjection::new(setup.clone(), kind, SdpSettings::default())
+                .expect("new")
+                .solve(&z2);
+            assert_eq!(a.ipm_iterations, b.ipm_iterations, "{kind:?}");
+            assert_eq!(a.sdp_dual.to_bits(), b.sdp_dual.to_bits(), "{kind:?}");
+            assert_eq!(a.lower_bound.map(f64::to_bits), b.lower_bound.map(f64::to_bits));
+            assert_eq!(a.delta, b.delta, "{kind:?}");
         }
     }
 }

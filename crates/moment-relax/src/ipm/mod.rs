@@ -21,8 +21,8 @@ use std::time::Instant;
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use crate::error::RelaxError;
-use crate::sdp::SdpProblem;
+use crate::error::{RelaxError, check_finite};
+use crate::sdp::{SdpProblem, SymMatrix};
 use crate::solver::{Residuals, SdpSolution, SdpSolver, SdpStatus};
 use dense::Scratch;
 use model::Model;
@@ -334,6 +334,44 @@ impl IpmWorkspace {
         })
     }
 
+    /// Replaces the objective of the problem this workspace was built for (C of every block,
+    /// `c_lin` and the constant `offset`) and keeps its constraints, so that a family of SDPs
+    /// that differ only in the objective (the C3 projection of one knot, whose target moves)
+    /// skips rebuilding the internal model; [`IpmWorkspace::solve`] then solves the new SDP
+    /// exactly as a workspace built for it would. Shapes and finiteness are checked; that the
+    /// constraints are unchanged is the caller's contract.
+    pub fn set_objective(
+        &mut self,
+        c_blocks: &[SymMatrix],
+        c_lin: &[f64],
+        offset: f64,
+    ) -> Result<(), RelaxError> {
+        if c_blocks.len() != self.model.blocks.len() {
+            return Err(RelaxError::Shape {
+                field: "c_blocks".into(),
+                expected: format!("{} matrices (one per block)", self.model.blocks.len()),
+                found: format!("{}", c_blocks.len()),
+            });
+        }
+        if c_lin.len() != self.user_nlin {
+            return Err(RelaxError::Shape {
+                field: "c_lin".into(),
+                expected: format!("length n_nonneg + n_free = {}", self.user_nlin),
+                found: format!("length {}", c_lin.len()),
+            });
+        }
+        check_finite(|| "offset".into(), offset)?;
+        for (k, &v) in c_lin.iter().enumerate() {
+            check_finite(|| format!("c_lin[{k}]"), v)?;
+        }
+        for (b, (c, bm)) in c_blocks.iter().zip(&self.model.blocks).enumerate() {
+            c.validate(&format!("c_blocks[{b}]"), bm.n)?;
+        }
+        self.model.set_objective(c_blocks, c_lin, self.settings.scale);
+        self.offset = offset;
+        Ok(())
+    }
+
     /// Runs the interior-point iterations from the standard infeasible starting point.
     pub fn solve(&mut self) -> SdpSolution {
         let t0 = Instant::now();
@@ -342,6 +380,8 @@ impl IpmWorkspace {
         }
         self.initial_point();
         self.history.clear();
+        self.cur_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        self.best_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         let s = self.settings.clone();
         let n_cone: usize =
             self.model.blocks.iter().map(|b| b.n).sum::<usize>() + self.model.lp_cols.len();

@@ -343,6 +343,31 @@ impl Model {
         self.b.len()
     }
 
+    /// Replaces the objective by (C_b, c_lin) of the same shapes, scaled as [`Model::new`]
+    /// scales it; the constraints and their dictionaries are kept.
+    pub(crate) fn set_objective(&mut self, c_blocks: &[SymMatrix], c_lin: &[f64], scale: bool) {
+        let mut c_dense: Vec<Mat<f64>> = c_blocks.iter().map(|c| c.to_dense()).collect();
+        let mut cn2: f64 = c_dense.iter().map(super::dense::norm2).sum();
+        cn2 += c_lin.iter().map(|v| v * v).sum::<f64>();
+        let obj_scale = if scale { cn2.sqrt().max(1.0) } else { 1.0 };
+        for (bm, c) in self.blocks.iter_mut().zip(&mut c_dense) {
+            for j in 0..c.ncols() {
+                for v in c.col_as_slice_mut(j) {
+                    *v /= obj_scale;
+                }
+            }
+            bm.c = std::mem::replace(c, Mat::zeros(0, 0));
+        }
+        let nn = self.n_user_nonneg;
+        for (k, v) in c_lin[..nn].iter().enumerate() {
+            self.c_lp[k] = v / obj_scale;
+        }
+        for (k, v) in c_lin[nn..].iter().enumerate() {
+            self.c_free[k] = v / obj_scale;
+        }
+        self.obj_scale = obj_scale;
+    }
+
     /// out ← out − B x_l − B_f x_f (the linear variables' part of every row).
     pub(crate) fn subtract_linear(&self, xl: &[f64], xf: &[f64], out: &mut [f64]) {
         for (k, col) in self.lp_cols.iter().enumerate() {
