@@ -1,7 +1,8 @@
-//! `sdp-lcp` and `sdp-miqp` solved in complementarity coordinates (`SdpSettings::reduce`,
-//! the default) give the relaxation of the report's variables: the same SDP value and lower
-//! bound as the solve in δ, on a smaller SDP, on the public data and on random problems
-//! with dependent rows of [E H].
+//! `sdp-lcp` and `sdp-miqp` solved in complementarity coordinates (`SdpSettings::reduce`)
+//! and with the chordal decomposition (`SdpSettings::chordal`), both on by default, give the
+//! relaxation of the report's variables: the same SDP value and lower bound as the whole SDP
+//! in δ, on smaller SDPs, on the public data and on random problems with dependent rows of
+//! [E H].
 
 mod support;
 
@@ -16,11 +17,16 @@ fn solve(
     p: &ProjectionProblem,
     kind: SdpRelaxationKind,
     reduce: bool,
+    chordal: bool,
 ) -> (f64, Option<f64>, usize, bool) {
-    let settings = SdpSettings { reduce, ..SdpSettings::default() };
+    let settings = SdpSettings { reduce, chordal, ..SdpSettings::default() };
     let mut proj = SdpProjection::new(p.setup().clone(), kind, settings).expect("setup");
     let rep = proj.solve(p.z());
-    assert!(rep.status.is_success(), "{kind:?} reduce={reduce}: {:?}", rep.status);
+    assert!(
+        rep.status.is_success(),
+        "{kind:?} reduce={reduce} chordal={chordal}: {:?}",
+        rep.status
+    );
     (rep.sdp_dual, rep.lower_bound, rep.sdp_size.0, proj.reduced())
 }
 
@@ -30,25 +36,30 @@ fn solve(
 fn agree(p: &ProjectionProblem, opt: f64, what: &str) -> Result<Option<usize>, String> {
     let mut side = None;
     for kind in KINDS {
-        let (d_full, lb_full, n_full, r_full) = solve(p, kind, false);
-        let (d_red, lb_red, n_red, r_red) = solve(p, kind, true);
+        let (d_full, lb_full, n_full, r_full) = solve(p, kind, false, false);
+        let (d_red, lb_red, n_red, r_red) = solve(p, kind, true, false);
+        let (d_ch, lb_ch, _, _) = solve(p, kind, true, true);
         if r_full {
             return Err(format!("{what} {kind:?}: reduce = false still reduced"));
         }
         let tol = 1e-6 * (1.0 + d_full.abs());
-        if (d_full - d_red).abs() > tol {
-            return Err(format!("{what} {kind:?}: SDP value {d_red} vs {d_full} in δ"));
+        for (name, d) in [("reduced", d_red), ("reduced + chordal", d_ch)] {
+            if (d_full - d).abs() > tol {
+                return Err(format!("{what} {kind:?}: {name} SDP value {d} vs {d_full} in δ"));
+            }
         }
         let opt_tol = 1e-7 * (1.0 + opt.abs());
-        for lb in [lb_full, lb_red].into_iter().flatten() {
+        for lb in [lb_full, lb_red, lb_ch].into_iter().flatten() {
             if lb > opt + opt_tol {
                 return Err(format!("{what} {kind:?}: lower bound {lb} above the optimum {opt}"));
             }
         }
-        if let (Some(a), Some(b)) = (lb_full, lb_red)
-            && (a - b).abs() > 1e-6 * (1.0 + a.abs())
-        {
-            return Err(format!("{what} {kind:?}: bound {b} vs {a} in δ"));
+        for (name, lb) in [("reduced", lb_red), ("reduced + chordal", lb_ch)] {
+            if let (Some(a), Some(b)) = (lb_full, lb)
+                && (a - b).abs() > 1e-6 * (1.0 + a.abs())
+            {
+                return Err(format!("{what} {kind:?}: {name} bound {b} vs {a} in δ"));
+            }
         }
         if r_red && n_red > n_full {
             return Err(format!("{what} {kind:?}: reduced side {n_red} > {n_full}"));
@@ -68,9 +79,19 @@ fn public_projections_match_the_relaxation_in_delta() {
         let cases = support::load_projections(file);
         for (k, (p, opt)) in cases.iter().enumerate().step_by(2) {
             let side = agree(p, *opt, &format!("{file}[{k}]")).unwrap_or_else(|e| panic!("{e}"));
-            // Pivoting's [E H] has rank 6 of 10: X over [1, λ, w_B] has side 1 + 10 + 6.
+            // Pivoting's [E H] has rank 6 of 10: X over [1, λ, w_B] has side 1 + 10 + 6, and
+            // Proposition 2's Y over [1, s, λ, w_B] splits into that block and ones of [1, s].
             if reduced_side > 0 {
                 assert_eq!(side, Some(reduced_side), "{file}[{k}]");
+                let miqp = SdpProjection::new(
+                    p.setup().clone(),
+                    SdpRelaxationKind::Miqp,
+                    SdpSettings::default(),
+                )
+                .expect("setup");
+                let blocks = miqp.solved_blocks().expect("blocks");
+                assert_eq!(blocks.iter().max(), Some(&reduced_side), "{file}[{k}]: {blocks:?}");
+                assert_eq!(blocks.iter().sum::<usize>() - (blocks.len() - 1), 27, "{blocks:?}");
             }
         }
     }

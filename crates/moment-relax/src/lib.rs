@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 mod certificate;
+mod chordal;
 #[cfg(feature = "clarabel")]
 mod clarabel_backend;
 mod error;
@@ -16,6 +17,7 @@ mod solver;
 pub use certificate::{
     Candidate, CandidateSource, Certificate, CertifyOptions, Repair, safe_lower_bound,
 };
+pub use chordal::{Chordal, ChordalOptions, ChordalSolver, DEFAULT_BLOCK_OVERHEAD};
 #[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelBackend, smat, svec, svec_index};
 pub use error::RelaxError;

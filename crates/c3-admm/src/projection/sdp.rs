@@ -51,8 +51,8 @@ use std::time::Instant;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use moment_relax::{
-    BlockKind, IpmSettings, IpmWorkspace, NativeIpm, Relaxation, Residuals, SdpProblem, SdpSolver,
-    SdpStatus, SymMatrix,
+    BlockKind, Chordal, IpmSettings, IpmWorkspace, NativeIpm, Relaxation, Residuals, SdpProblem,
+    SdpSolver, SdpStatus, SymMatrix,
 };
 use serde::{Deserialize, Serialize};
 
@@ -248,6 +248,12 @@ pub struct SdpSettings {
     /// its lazy products it measured slower in these coordinates (more re-solves). Default
     /// true.
     pub reduce: bool,
+    /// Split the PSD block of `sdp-lcp`'s and `sdp-miqp`'s SDP along a chordal extension of
+    /// its sparsity pattern (`moment_relax::Chordal`): the same SDP, solved as smaller
+    /// blocks, with the moment matrix completed afterwards. On Proposition 2 the s variables
+    /// only meet the constant monomial, so Y over [1, s, δ] splits into the blocks of
+    /// [1, δ] and [1, s]; Proposition 1's block is dense and stays whole. Default true.
+    pub chordal: bool,
 }
 
 /// The `ipm` section of a settings file over [`SdpSettings::default`]'s IPM settings:
@@ -278,6 +284,7 @@ impl Default for SdpSettings {
             optimality_eta: DEFAULT_OPTIMALITY_ETA,
             tight: TightOptions::default(),
             reduce: true,
+            chordal: true,
         }
     }
 }
@@ -438,6 +445,8 @@ pub struct SdpProjection {
     /// For `sdp-lcp` and `sdp-miqp` the constraints do not depend on z: the relaxation is
     /// built once (with z = 0) and only C is re-lifted per target.
     base: Option<(Relaxation, SdpProblem)>,
+    /// The chordal decomposition of `base`'s SDP ([`SdpSettings::chordal`]), when it splits.
+    chordal: Option<Chordal>,
     /// For `sdp-tight` with lazy RLT and no box: the relaxation with every product, built
     /// once (z = 0), that each solve filters to its working set, and each product's
     /// constraint index in it.
@@ -449,6 +458,23 @@ pub struct SdpProjection {
     /// The workspace of `base`'s SDP.
     ipm: IpmCache,
     last: Option<SdpProjectionReport>,
+}
+
+/// Solves `problem` with the objective (`c_blocks`, and `objective`'s c_lin and offset) in
+/// the cached workspace, building it at the first call.
+fn cached_solve(
+    cache: &mut IpmCache,
+    problem: &SdpProblem,
+    c_blocks: &[SymMatrix],
+    objective: &SdpProblem,
+    settings: &IpmSettings,
+) -> Option<moment_relax::SdpSolution> {
+    if cache.0.is_none() {
+        cache.0 = Some(Box::new(IpmWorkspace::new(problem, settings).ok()?));
+    }
+    let ws = cache.0.as_mut()?;
+    ws.set_objective(c_blocks, &objective.c_lin, objective.offset).ok()?;
+    Some(ws.solve())
 }
 
 fn space_of(layout: Layout, coords: Option<&Coordinates>) -> Space<'_> {
@@ -504,6 +530,20 @@ impl SdpProjection {
             Ok::<_, C3Error>((r, sdp))
         })
         .transpose()?;
+        // The pattern of C must not depend on the target: take it at a generic one.
+        let chordal = match (&base, settings.chordal) {
+            (Some((r, sdp)), true) => {
+                let generic: Vec<f64> = (0..nz).map(|j| 1.0 + 0.1 * j as f64).collect();
+                let objective = space.objective(&setup, &generic);
+                let (mut c, c0) =
+                    r.linear_functional(&objective).map_err(|e| setup_error(kind, e))?;
+                c.add_entry(0, 0, c0);
+                let mut probe = sdp.clone();
+                probe.c_blocks[0] = c;
+                Chordal::new(&probe).map_err(|e| setup_error(kind, e))?
+            }
+            _ => None,
+        };
         let t = &settings.tight;
         let tight_base =
             if kind == SdpRelaxationKind::Tight && t.rlt && t.lazy_rlt && !t.order2 && !t.bounds {
@@ -536,6 +576,7 @@ impl SdpProjection {
             layout,
             coords,
             base,
+            chordal,
             tight_base,
             u_inv_diag,
             rounder,
@@ -560,6 +601,18 @@ impl SdpProjection {
     /// row of [E H] is nearly but not exactly dependent.
     pub fn reduced(&self) -> bool {
         self.coords.is_some()
+    }
+
+    /// The sides of the PSD blocks the interior-point method solves for `sdp-lcp` and
+    /// `sdp-miqp` (after the coordinates and the chordal decomposition, see
+    /// [`SdpSettings::reduce`] and [`SdpSettings::chordal`]); `None` for `sdp-tight`, whose
+    /// SDP changes with its working set.
+    pub fn solved_blocks(&self) -> Option<Vec<usize>> {
+        match (&self.chordal, &self.base) {
+            (Some(ch), _) => Some(ch.problem().blocks.clone()),
+            (None, Some((_, sdp))) => Some(sdp.blocks.clone()),
+            _ => None,
+        }
     }
 
     /// Which relaxation this solves.
@@ -865,17 +918,19 @@ impl SdpProjection {
 
     /// [`Self::solve_sdp`] for the SDP of `base` with the target's objective: the cached
     /// workspace only takes the new objective (bit for bit the solve of a fresh one).
+    /// With the chordal decomposition the decomposed SDP is solved and its solution completed
+    /// (an objective outside the decomposed pattern, which a generic target rules out, is
+    /// solved whole).
     fn solve_fixed(&mut self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
         let t0 = Instant::now();
-        let sol = match &mut self.ipm.0 {
-            Some(ws) => {
-                ws.set_objective(&sdp.c_blocks, &sdp.c_lin, sdp.offset).ok().map(|()| ws.solve())
-            }
-            None => IpmWorkspace::new(sdp, &self.settings.ipm).ok().map(|mut ws| {
-                let sol = ws.solve();
-                self.ipm.0 = Some(Box::new(ws));
-                sol
-            }),
+        let ipm = &self.settings.ipm;
+        let sol = match &self.chordal {
+            Some(ch) => match ch.objective(&sdp.c_blocks) {
+                Ok(c) => cached_solve(&mut self.ipm, ch.problem(), &c, sdp, ipm)
+                    .map(|s| ch.recover(sdp, s)),
+                Err(_) => NativeIpm::new(ipm.clone()).solve(sdp).ok(),
+            },
+            None => cached_solve(&mut self.ipm, sdp, &sdp.c_blocks, sdp, ipm),
         }
         .map(|mut s| {
             s.solve_time_s = t0.elapsed().as_secs_f64();
