@@ -8,6 +8,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use pulp::{Arch, Simd, WithSimd};
 
+use super::flat;
 use super::simd::{axpy, dot, scale, sub_rank2};
 
 /// Scratch for the kernels, sized for matrices up to `n` (blocks) and `m` (Schur).
@@ -112,7 +113,9 @@ pub(crate) fn symmetrize(m: &mut Mat<f64>) {
 }
 
 /// Lower Cholesky factor of `src` into `l` (upper part zeroed). False if not positive
-/// definite.
+/// definite. faer's factorization: it is slower than [`flat::cholesky_strict`] at these
+/// sides, but the iterates' factors feed every direction, and with the flat kernel's rounding
+/// the end game of degenerate SDPs (order-2 MaxCut of K4) stopped measurably less accurate.
 pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> bool {
     l.copy_from(src);
     let n = l.nrows();
@@ -132,25 +135,18 @@ pub(crate) fn cholesky(src: &Mat<f64>, l: &mut Mat<f64>, s: &mut Scratch) -> boo
     ok && (0..n).all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
 }
 
-/// Whether x + α·dx is positive definite (a Cholesky attempt in `s.tmp`; at n ≤ 40 faer's
-/// factorization took fewer instructions than the Schur complement's kernel of `flat`).
+/// Whether x + α·dx is positive definite (a strict Cholesky attempt on its lower triangle in
+/// the flat scratch).
 fn pd_along(x: &Mat<f64>, dx: &Mat<f64>, alpha: f64, s: &mut Scratch) -> bool {
     let n = x.nrows();
-    let mut t = s.tmp.as_mut().submatrix_mut(0, 0, n, n);
+    let w = &mut s.flat[..n * n];
     for j in 0..n {
         let (xc, dc) = (x.col_as_slice(j), dx.col_as_slice(j));
-        for i in j..n {
-            t[(i, j)] = xc[i] + alpha * dc[i];
+        for ((t, &xv), &dv) in w[j * n + j..(j + 1) * n].iter_mut().zip(&xc[j..]).zip(&dc[j..]) {
+            *t = xv + alpha * dv;
         }
     }
-    cholesky_in_place(
-        t,
-        LltRegularization::default(),
-        Par::Seq,
-        MemStack::new(&mut s.buf),
-        Default::default(),
-    )
-    .is_ok()
+    flat::cholesky_strict(w, n)
 }
 
 /// A lower bound on the largest α ≤ cap with x + α·dx ≻ 0, within cap/2^levels: bisection on

@@ -25,6 +25,18 @@ pub(crate) fn cholesky_flat(a: &mut [f64], m: usize) -> Option<usize> {
     Arch::new().dispatch(Cholesky { a, m })
 }
 
+/// In-place Cholesky factorization of the symmetric positive definite m×m matrix `a`
+/// (column-major, lower triangle read, upper untouched) without pivot freezing: false as soon
+/// as a pivot is not positive and finite, i.e. when `a` is not (numerically) positive
+/// definite. The interior-point method's factorizations of X and Z and its
+/// positive-definiteness tests use it: at the moment matrices' sides (≤ 40) it took half the
+/// time of faer's `cholesky_in_place` (17: 0.74 vs 1.57 µs; 25: 1.45 vs 2.47 µs; 35: 2.8 vs
+/// 5.5 µs on this project's machine), whose blocked setup outweighs the arithmetic there.
+pub(crate) fn cholesky_strict(a: &mut [f64], m: usize) -> bool {
+    debug_assert!(a.len() >= m * m);
+    Arch::new().dispatch(StrictCholesky { a, m })
+}
+
 /// Solves (L Lᵀ) x = b in place for the lower factor of [`cholesky_flat`].
 pub(crate) fn chol_solve_flat(l: &[f64], m: usize, b: &mut [f64]) {
     debug_assert!(l.len() >= m * m && b.len() >= m);
@@ -42,12 +54,26 @@ struct Cholesky<'a> {
     m: usize,
 }
 
+struct StrictCholesky<'a> {
+    a: &'a mut [f64],
+    m: usize,
+}
+
+impl WithSimd for StrictCholesky<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> bool {
+        cholesky_columns::<S, true>(simd, self.a, self.m).is_some()
+    }
+}
+
 impl WithSimd for Cholesky<'_> {
     type Output = Option<usize>;
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Option<usize> {
-        cholesky_columns(simd, self.a, self.m)
+        cholesky_columns::<S, false>(simd, self.a, self.m)
     }
 }
 
@@ -56,8 +82,13 @@ impl WithSimd for Cholesky<'_> {
 /// each earlier column once per four columns measured only 5 % faster at m = 211 on this
 /// project's 2-core EPYC, slower below m ≈ 80, and its different summation order moved the
 /// pivot freezing of degenerate order-2 Schur complements; it was not kept.)
+/// With `STRICT` a pivot that is not positive fails (None) instead of being frozen.
 #[inline(always)]
-fn cholesky_columns<S: Simd>(simd: S, a: &mut [f64], m: usize) -> Option<usize> {
+fn cholesky_columns<S: Simd, const STRICT: bool>(
+    simd: S,
+    a: &mut [f64],
+    m: usize,
+) -> Option<usize> {
     let mut frozen = 0;
     for j in 0..m {
         let (left, right) = a.split_at_mut(j * m);
@@ -83,7 +114,15 @@ fn cholesky_columns<S: Simd>(simd: S, a: &mut [f64], m: usize) -> Option<usize> 
                 axpy(simd, colj, -ck[0], ck);
             }
         }
-        if !pivot(simd, colj, orig, &mut frozen) {
+        if STRICT {
+            let d = colj[0];
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let l = d.sqrt();
+            colj[0] = l;
+            scale(simd, &mut colj[1..], 1.0 / l);
+        } else if !pivot(simd, colj, orig, &mut frozen) {
             return None;
         }
     }
@@ -173,6 +212,36 @@ mod tests {
     fn lcg(seed: &mut u64) -> f64 {
         *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    }
+
+    /// The strict factorization reproduces A = L Lᵀ on positive definite matrices of every
+    /// SIMD tail length and refuses A − (λ_min + ε)I, whose smallest eigenvalue is −ε.
+    #[test]
+    fn strict_cholesky_factors_definite_and_refuses_indefinite_matrices() {
+        use faer::{Mat, Side};
+        let mut seed = 11;
+        for m in [1usize, 2, 3, 4, 5, 7, 8, 9, 17, 25, 35] {
+            let g: Vec<f64> = (0..m * m).map(|_| lcg(&mut seed)).collect();
+            let a = Mat::from_fn(m, m, |i, j| {
+                (0..m).map(|k| g[i * m + k] * g[j * m + k]).sum::<f64>()
+                    + if i == j { 0.1 } else { 0.0 }
+            });
+            let mut flat: Vec<f64> = (0..m * m).map(|t| a[(t % m, t / m)]).collect();
+            assert!(cholesky_strict(&mut flat, m), "m = {m}");
+            for j in 0..m {
+                for i in j..m {
+                    let llt: f64 = (0..=j).map(|k| flat[k * m + i] * flat[k * m + j]).sum();
+                    assert!((llt - a[(i, j)]).abs() < 1e-12 * (1.0 + a[(i, j)].abs()), "m = {m}");
+                }
+            }
+            let lmin = a.self_adjoint_eigenvalues(Side::Lower).unwrap()[0];
+            let shifted =
+                Mat::from_fn(m, m, |i, j| a[(i, j)] - if i == j { lmin + 1e-6 } else { 0.0 });
+            let mut flat: Vec<f64> = (0..m * m).map(|t| shifted[(t % m, t / m)]).collect();
+            assert!(!cholesky_strict(&mut flat, m), "m = {m}: accepted an indefinite matrix");
+        }
+        let mut nan = vec![1.0, f64::NAN, f64::NAN, 1.0];
+        assert!(!cholesky_strict(&mut nan, 2));
     }
 
     /// The four-column update must give the factor of a full-rank matrix (L Lᵀ = A) and
