@@ -877,10 +877,16 @@ impl SdpProjection {
     fn sdp_for(&mut self, z: &[f64]) -> Result<BuiltSdp, String> {
         match &self.base {
             Some((relaxation, base)) => {
-                let objective = self.space().objective(&self.setup, z);
-                let (mut c, c0): (SymMatrix, f64) =
-                    relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
-                c.add_entry(0, 0, c0);
+                let c = match self.space().objective_matrix(z) {
+                    Some(c) => c,
+                    None => {
+                        let objective = self.space().objective(&self.setup, z);
+                        let (mut c, c0): (SymMatrix, f64) =
+                            relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
+                        c.add_entry(0, 0, c0);
+                        c
+                    }
+                };
                 let mut sdp = base.clone();
                 sdp.c_blocks[0] = c;
                 Ok((sdp, None, Vec::new()))

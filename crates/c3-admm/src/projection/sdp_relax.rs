@@ -6,7 +6,9 @@
 //! compare them with the report's matrices (4)–(10) and (14)–(24).
 
 use lcs_model::Dims;
-use moment_relax::{AffineForm, Monomial, Polynomial, Pop, RelaxError, RelaxOptions, Relaxation};
+use moment_relax::{
+    AffineForm, Monomial, Polynomial, Pop, RelaxError, RelaxOptions, Relaxation, SymMatrix,
+};
 
 use super::ProjectionSetup;
 use super::coords::Coordinates;
@@ -74,6 +76,27 @@ impl Space<'_> {
             Space::Original(l) => lambda_form(*l, i),
             Space::Reduced { offset, .. } => AffineForm::var(self.n(), offset + i),
         }
+    }
+
+    /// The lifted objective C (constant at (0, 0)) of the order-1 moment matrix over
+    /// [1, POP variables] in complementarity coordinates, written directly from (S, g, c₀):
+    /// the linear functional of [`Space::objective`] (the unit tests compare the two), without
+    /// building the polynomial, for the per-target path. `None` in δ.
+    pub(crate) fn objective_matrix(&self, z: &[f64]) -> Option<SymMatrix> {
+        let Space::Reduced { coords, offset } = self else { return None };
+        let (s, g, c0) = coords.objective(z);
+        let nv = coords.n_v();
+        let at = |i: usize| 1 + offset + i;
+        let mut c = SymMatrix::zeros(1 + offset + nv);
+        c.entries.reserve(1 + nv + nv * (nv + 1) / 2);
+        c.add_entry(0, 0, c0);
+        for i in 0..nv {
+            c.add_entry(0, at(i), g[i]);
+            for j in i..nv {
+                c.add_entry(at(i), at(j), s[(i, j)]);
+            }
+        }
+        Some(c)
     }
 
     /// The objective: (δ − z)ᵀU(δ − z), or its minimum over the eliminated directions.
