@@ -141,7 +141,6 @@ struct BlockWork {
     t2: Mat<f64>,
     aty: Mat<f64>,
     adj: Mat<f64>,
-    adj_tmp: Mat<f64>,
     cross: Mat<f64>,
     q: Mat<f64>,
     p: Mat<f64>,
@@ -171,7 +170,6 @@ impl BlockWork {
             t2: sq(),
             aty: sq(),
             adj: sq(),
-            adj_tmp: sq(),
             cross: sq(),
             q: Mat::zeros(r, r),
             p: Mat::zeros(r, r),
@@ -751,28 +749,29 @@ impl IpmWorkspace {
         let m = self.model.m();
         let model = &self.model;
         // M_ij = Σ_{t ∈ row i, u ∈ row j} w_t w_u ⟨sym(a bᵀ), X sym(c dᵀ) G⟩ from the Gram
-        // matrices Q = WᵀXW and P = WᵀGW (both symmetric). The four Q and P columns of a term
-        // of row i are fetched once and reused down rows j ≥ i, which keeps the inner loop to
-        // eight slice reads per term pair.
-        for i in 0..m {
-            let out = &mut self.schur[i * m + i..(i + 1) * m];
-            out.fill(0.0);
-            for t in model.row_terms(i) {
-                let bw = &self.bw[t.block as usize];
-                let (a, b) = (t.p as usize, t.q as usize);
-                let (qa, qb) = (bw.q.col_as_slice(a), bw.q.col_as_slice(b));
-                let (pa, pb) = (bw.p.col_as_slice(a), bw.p.col_as_slice(b));
-                let wt = 0.25 * t.w;
-                for (o, j) in out.iter_mut().zip(i..m) {
-                    let mut s = 0.0;
-                    for u in model.row_terms(j) {
-                        if u.block != t.block {
-                            continue;
+        // matrices Q = WᵀXW and P = WᵀGW (both symmetric), block by block over the rows that
+        // have terms in the block. The four Q and P columns of a term of row i are fetched
+        // once and reused down rows j ≥ i, which keeps the inner loop to eight slice reads per
+        // term pair.
+        self.schur.fill(0.0);
+        for (b, rows) in model.block_rows.iter().enumerate() {
+            let bw = &self.bw[b];
+            for (ii, &(i, ts, te)) in rows.iter().enumerate() {
+                let out = &mut self.schur[i * m..(i + 1) * m];
+                for t in &model.terms[ts..te] {
+                    let (a, bb) = (t.p as usize, t.q as usize);
+                    let (qa, qb) = (bw.q.col_as_slice(a), bw.q.col_as_slice(bb));
+                    let (pa, pb) = (bw.p.col_as_slice(a), bw.p.col_as_slice(bb));
+                    let wt = 0.25 * t.w;
+                    for &(j, us, ue) in &rows[ii..] {
+                        let mut s = 0.0;
+                        for u in &model.terms[us..ue] {
+                            let (c, d) = (u.p as usize, u.q as usize);
+                            s += u.w
+                                * (qb[c] * pa[d] + qb[d] * pa[c] + qa[c] * pb[d] + qa[d] * pb[c]);
                         }
-                        let (c, d) = (u.p as usize, u.q as usize);
-                        s += u.w * (qb[c] * pa[d] + qb[d] * pa[c] + qa[c] * pb[d] + qa[d] * pb[c]);
+                        out[j] += wt * s;
                     }
-                    *o += wt * s;
                 }
             }
         }
@@ -1184,6 +1183,10 @@ fn k_entry(bm: &model::BlockModel, k: &Mat<f64>, kw: &Mat<f64>, p: usize, q: usi
 
 /// adj_b = Σᵢ vᵢ A_{i,b} for every block.
 fn adjoint(model: &Model, v: &[f64], bw: &mut [BlockWork]) {
+    // Whether a block received unit–dense or dense–dense terms (else V = 0, S = 0 and the
+    // dense products are skipped).
+    let mut touched = [false; 64];
+    let many = bw.len() > touched.len();
     for w in bw.iter_mut() {
         w.adj.fill(0.0);
         w.v.fill(0.0);
@@ -1203,36 +1206,36 @@ fn adjoint(model: &Model, v: &[f64], bw: &mut [BlockWork]) {
             if q < nu {
                 let (ip, iq) = (bm.units[p], bm.units[q]);
                 if ip == iq {
-                    w.adj[(ip, ip)] += c;
+                    w.adj.col_as_slice_mut(ip)[ip] += c;
                 } else {
-                    w.adj[(ip, iq)] += 0.5 * c;
-                    w.adj[(iq, ip)] += 0.5 * c;
+                    w.adj.col_as_slice_mut(iq)[ip] += 0.5 * c;
+                    w.adj.col_as_slice_mut(ip)[iq] += 0.5 * c;
                 }
-            } else if p < nu {
-                w.v[(bm.units[p], q - nu)] += 0.5 * c;
+                continue;
+            }
+            if !many {
+                touched[b] = true;
+            }
+            if p < nu {
+                w.v.col_as_slice_mut(q - nu)[bm.units[p]] += 0.5 * c;
             } else if p == q {
-                w.s[(p - nu, p - nu)] += c;
+                w.s.col_as_slice_mut(p - nu)[p - nu] += c;
             } else {
-                w.s[(p - nu, q - nu)] += 0.5 * c;
-                w.s[(q - nu, p - nu)] += 0.5 * c;
+                w.s.col_as_slice_mut(q - nu)[p - nu] += 0.5 * c;
+                w.s.col_as_slice_mut(p - nu)[q - nu] += 0.5 * c;
             }
         }
     }
-    for (w, bm) in bw.iter_mut().zip(&model.blocks) {
-        if bm.n_dense() == 0 {
+    for (b, (w, bm)) in bw.iter_mut().zip(&model.blocks).enumerate() {
+        if bm.n_dense() == 0 || !(many || touched[b]) {
             continue;
         }
         // Unit–dense and dense–dense terms: V ← V + ½W_dS, then adj += VW_dᵀ + W_dVᵀ.
         if bm.has_dense_pairs {
             dense::mul_add(w.v.as_mut(), bm.dense.as_ref(), w.s.as_ref(), 0.5);
         }
-        dense::mul(w.adj_tmp.as_mut(), w.v.as_ref(), bm.dense.transpose());
-        let n = bm.n;
-        for j in 0..n {
-            for i in 0..n {
-                w.adj[(i, j)] += w.adj_tmp[(i, j)] + w.adj_tmp[(j, i)];
-            }
-        }
+        dense::mul_add(w.adj.as_mut(), w.v.as_ref(), bm.dense.transpose(), 1.0);
+        dense::mul_add(w.adj.as_mut(), bm.dense.as_ref(), w.v.transpose(), 1.0);
     }
 }
 

@@ -58,6 +58,9 @@ pub(crate) struct RowOrigin {
 
 pub(crate) struct Model {
     pub blocks: Vec<BlockModel>,
+    /// Per block, the rows with terms in it, increasing, as (row, start, end): the row's terms
+    /// in that block are terms[start..end] (the Schur complement pairs rows block by block).
+    pub block_rows: Vec<Vec<(usize, usize, usize)>>,
     /// Terms of row i are terms[row_start[i]..row_start[i + 1]], grouped by block.
     pub terms: Vec<Term>,
     pub row_start: Vec<usize>,
@@ -319,8 +322,21 @@ impl Model {
             c_lp.push(0.0);
         }
         let c_free = p.c_lin[nn..].iter().map(|v| v / obj_scale).collect();
+        let mut block_rows = vec![Vec::new(); nb];
+        for r in 0..row_start.len() - 1 {
+            let mut k = row_start[r];
+            while k < row_start[r + 1] {
+                let b = terms[k].block as usize;
+                let start = k;
+                while k < row_start[r + 1] && terms[k].block as usize == b {
+                    k += 1;
+                }
+                block_rows[b].push((r, start, k));
+            }
+        }
         Model {
             blocks,
+            block_rows,
             terms,
             row_start,
             b: bvec,
