@@ -438,10 +438,12 @@ impl Chordal {
     /// A solution of the original SDP from one of [`Chordal::problem`]: each split block is
     /// the max-determinant completion of its clique blocks along the clique tree, y keeps the
     /// original constraints' multipliers (the overlap equalities' only move weight between
-    /// cliques), and S_b = C_b − Σᵢ yᵢ A_{i,b} of the original data. Objectives, status,
+    /// cliques), and S_b is the sum of the clique blocks' slacks, i.e. C_b − Σᵢ yᵢ A_{i,b} up
+    /// to the solve's dual residual, as for a whole solve. Objectives, status,
     /// iterations and the residuals (of the decomposed problem) are carried over; call
     /// [`SdpSolution::evaluate`] for the original problem's residuals.
     pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        debug_assert_eq!(original.blocks.len(), self.splits.len());
         let mut x_blocks = Vec::with_capacity(self.splits.len());
         for split in &self.splits {
             match split {
@@ -450,18 +452,27 @@ impl Chordal {
             }
         }
         let y: Vec<f64> = sol.y.iter().take(self.n_constraints).copied().collect();
-        let s_blocks = original
-            .blocks
+        // S_b = Σ_K P_Kᵀ S_K P_K: every entry of C_b and A_{i,b} went to one clique, and the
+        // overlap equalities' terms cancel in the sum, so this is C_b − Σᵢ yᵢA_{i,b} less the
+        // same dual residual as the decomposed slacks.
+        let s_blocks = self
+            .splits
             .iter()
-            .enumerate()
-            .map(|(b, _)| {
-                let mut s = original.c_blocks[b].to_dense();
-                for (con, &yi) in original.constraints.iter().zip(&y) {
-                    if yi != 0.0 {
-                        subtract_scaled(&mut s, &con.a_blocks[b], yi);
+            .zip(&original.blocks)
+            .map(|(split, &n)| match split {
+                Err(idx) => sol.s_blocks[*idx].clone(),
+                Ok(sp) => {
+                    let mut s = Mat::<f64>::zeros(n, n);
+                    for (k, c) in sp.cliques.iter().enumerate() {
+                        let sk = &sol.s_blocks[sp.first + k];
+                        for (b, &j) in c.iter().enumerate() {
+                            for (a, &i) in c.iter().enumerate() {
+                                s[(i, j)] += sk[(a, b)];
+                            }
+                        }
                     }
+                    s
                 }
-                s
             })
             .collect();
         SdpSolution { x_blocks, y, s_blocks, ..sol }
@@ -487,25 +498,6 @@ fn put(
     let (Some(a), Some(c)) = (split.pos[k][i], split.pos[k][j]) else { return Err(missing()) };
     out[split.first + k].add_entry(a, c, v);
     Ok(())
-}
-
-/// s −= y·A (dense s).
-fn subtract_scaled(s: &mut Mat<f64>, a: &SymMatrix, y: f64) {
-    for &(i, j, v) in &a.entries {
-        s[(i, j)] -= y * v;
-        if i != j {
-            s[(j, i)] -= y * v;
-        }
-    }
-    let n = s.nrows();
-    for t in &a.low_rank {
-        let w = 0.5 * y * t.weight;
-        for j in 0..n {
-            for i in 0..n {
-                s[(i, j)] -= w * (t.a[i] * t.b[j] + t.b[i] * t.a[j]);
-            }
-        }
-    }
 }
 
 /// The max-determinant completion of the clique blocks `xs` (in tree order): clique k adds
