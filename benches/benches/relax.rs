@@ -4,6 +4,9 @@
 //! and of clarabel on the same SDPs when built with the `clarabel` feature. Iteration counts
 //! and the objectives are printed before each group.
 //!
+//! The Proposition 2 group also times the native method behind the chordal decomposition
+//! (`ChordalSolver`), which splits its side-35 block into [1, δ] and small [1, s] blocks.
+//!
 //! `cargo bench -p c3-benches --bench relax` (native only)
 //! `cargo bench -p c3-benches --bench relax --features clarabel` (native and clarabel)
 #![allow(clippy::print_stderr, missing_docs)]
@@ -11,7 +14,9 @@
 use c3_admm::ProjectionProblemData;
 use c3_benches::{PIVOT_PROJECTIONS, load_projections};
 use criterion::{Criterion, criterion_group, criterion_main};
-use moment_relax::{AffineForm, NativeIpm, Polynomial, Pop, Relaxation, SdpProblem, SdpSolver};
+use moment_relax::{
+    AffineForm, ChordalSolver, NativeIpm, Polynomial, Pop, Relaxation, SdpProblem, SdpSolver,
+};
 use std::hint::black_box;
 
 /// One public projection in its row form (E, F, H and U as rows), as the relaxations read it.
@@ -120,7 +125,7 @@ fn report(name: &str, solver: &mut dyn SdpSolver, sdps: &[SdpProblem]) {
     );
 }
 
-fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem]) {
+fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: bool) {
     let mut native = NativeIpm::default();
     report(&format!("{label} native"), &mut native, sdps);
     let mut g = c.benchmark_group(format!("relax_order1_{label}"));
@@ -131,6 +136,17 @@ fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem]) {
             black_box(native.solve(black_box(&sdps[k])).expect("solve"))
         })
     });
+    if chordal {
+        let mut ch = ChordalSolver { inner: NativeIpm::default(), options: Default::default() };
+        report(&format!("{label} native-chordal"), &mut ch, sdps);
+        let mut k = 0;
+        g.bench_function("native-chordal", |b| {
+            b.iter(|| {
+                k = (k + 1) % sdps.len();
+                black_box(ch.solve(black_box(&sdps[k])).expect("solve"))
+            })
+        });
+    }
     #[cfg(feature = "clarabel")]
     {
         let mut cl = moment_relax::ClarabelBackend::default();
@@ -151,8 +167,8 @@ fn relax(c: &mut Criterion) {
     let inst = instances();
     let p1: Vec<SdpProblem> = inst.iter().map(Projection::prop1).collect();
     let p2: Vec<SdpProblem> = inst.iter().map(Projection::prop2).collect();
-    bench_group(c, "prop1_n25", &p1);
-    bench_group(c, "prop2_n35", &p2);
+    bench_group(c, "prop1_n25", &p1, false);
+    bench_group(c, "prop2_n35", &p2, true);
     let mut g = c.benchmark_group("relax_build");
     g.bench_function("prop1_n25", |b| b.iter(|| black_box(inst[0].prop1())));
     g.finish();
