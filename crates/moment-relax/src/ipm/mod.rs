@@ -141,6 +141,7 @@ struct BlockWork {
     t2: Mat<f64>,
     aty: Mat<f64>,
     adj: Mat<f64>,
+    adj_tmp: Mat<f64>,
     cross: Mat<f64>,
     q: Mat<f64>,
     p: Mat<f64>,
@@ -170,6 +171,7 @@ impl BlockWork {
             t2: sq(),
             aty: sq(),
             adj: sq(),
+            adj_tmp: sq(),
             cross: sq(),
             q: Mat::zeros(r, r),
             p: Mat::zeros(r, r),
@@ -1183,10 +1185,6 @@ fn k_entry(bm: &model::BlockModel, k: &Mat<f64>, kw: &Mat<f64>, p: usize, q: usi
 
 /// adj_b = Σᵢ vᵢ A_{i,b} for every block.
 fn adjoint(model: &Model, v: &[f64], bw: &mut [BlockWork]) {
-    // Whether a block received unit–dense or dense–dense terms (else V = 0, S = 0 and the
-    // dense products are skipped).
-    let mut touched = [false; 64];
-    let many = bw.len() > touched.len();
     for w in bw.iter_mut() {
         w.adj.fill(0.0);
         w.v.fill(0.0);
@@ -1206,36 +1204,36 @@ fn adjoint(model: &Model, v: &[f64], bw: &mut [BlockWork]) {
             if q < nu {
                 let (ip, iq) = (bm.units[p], bm.units[q]);
                 if ip == iq {
-                    w.adj.col_as_slice_mut(ip)[ip] += c;
+                    w.adj[(ip, ip)] += c;
                 } else {
-                    w.adj.col_as_slice_mut(iq)[ip] += 0.5 * c;
-                    w.adj.col_as_slice_mut(ip)[iq] += 0.5 * c;
+                    w.adj[(ip, iq)] += 0.5 * c;
+                    w.adj[(iq, ip)] += 0.5 * c;
                 }
-                continue;
-            }
-            if !many {
-                touched[b] = true;
-            }
-            if p < nu {
-                w.v.col_as_slice_mut(q - nu)[bm.units[p]] += 0.5 * c;
+            } else if p < nu {
+                w.v[(bm.units[p], q - nu)] += 0.5 * c;
             } else if p == q {
-                w.s.col_as_slice_mut(p - nu)[p - nu] += c;
+                w.s[(p - nu, p - nu)] += c;
             } else {
-                w.s.col_as_slice_mut(q - nu)[p - nu] += 0.5 * c;
-                w.s.col_as_slice_mut(p - nu)[q - nu] += 0.5 * c;
+                w.s[(p - nu, q - nu)] += 0.5 * c;
+                w.s[(q - nu, p - nu)] += 0.5 * c;
             }
         }
     }
-    for (b, (w, bm)) in bw.iter_mut().zip(&model.blocks).enumerate() {
-        if bm.n_dense() == 0 || !(many || touched[b]) {
+    for (w, bm) in bw.iter_mut().zip(&model.blocks) {
+        if bm.n_dense() == 0 {
             continue;
         }
         // Unit–dense and dense–dense terms: V ← V + ½W_dS, then adj += VW_dᵀ + W_dVᵀ.
         if bm.has_dense_pairs {
             dense::mul_add(w.v.as_mut(), bm.dense.as_ref(), w.s.as_ref(), 0.5);
         }
-        dense::mul_add(w.adj.as_mut(), w.v.as_ref(), bm.dense.transpose(), 1.0);
-        dense::mul_add(w.adj.as_mut(), bm.dense.as_ref(), w.v.transpose(), 1.0);
+        dense::mul(w.adj_tmp.as_mut(), w.v.as_ref(), bm.dense.transpose());
+        let n = bm.n;
+        for j in 0..n {
+            for i in 0..n {
+                w.adj[(i, j)] += w.adj_tmp[(i, j)] + w.adj_tmp[(j, i)];
+            }
+        }
     }
 }
 
