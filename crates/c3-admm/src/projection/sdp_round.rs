@@ -57,7 +57,13 @@ pub(crate) struct ModeRounder {
     bnb: BnbSettings,
     exact: Option<CcSolver>,
     exact_infeasible: bool,
+    /// The QP solvers of the last accepted modes, most recent first (a knot's projections
+    /// mostly land in a few modes, and a solver only needs the new linear term).
+    mode_qps: Vec<(Vec<bool>, DenseQp)>,
 }
+
+/// Accepted modes whose QP solver [`ModeRounder`] keeps.
+const MODE_QP_CACHE: usize = 4;
 
 impl ModeRounder {
     pub(crate) fn new(
@@ -87,6 +93,7 @@ impl ModeRounder {
             bnb: BnbSettings::default(),
             exact: None,
             exact_infeasible: false,
+            mode_qps: Vec::new(),
         }
     }
 
@@ -116,9 +123,20 @@ impl ModeRounder {
 
     /// The mode's QP: `Some(δ)` when it is feasible and δ is complementary and feasible to
     /// `feas_tol`.
-    pub(crate) fn solve_mode(&self, z: &[f64], lambda_zero: &[bool]) -> Option<Vec<f64>> {
+    pub(crate) fn solve_mode(&mut self, z: &[f64], lambda_zero: &[bool]) -> Option<Vec<f64>> {
         let (nz, nl) = (self.nz, self.nl);
         let uz: Vec<f64> = (0..nz).map(|i| (0..nz).map(|j| self.u[(i, j)] * z[j]).sum()).collect();
+        let q: Vec<f64> = uz.iter().map(|v| -2.0 * v).collect();
+        if let Some(k) = self.mode_qps.iter().position(|(m, _)| m == lambda_zero) {
+            // A cold start, so the answer is the one a fresh solver gives.
+            let (_, solver) = &mut self.mode_qps[k];
+            solver.set_q(&q).ok()?;
+            solver.set_working_set(&[]).ok()?;
+            let delta = self.finish_mode(lambda_zero, k)?;
+            let entry = self.mode_qps.remove(k);
+            self.mode_qps.insert(0, entry);
+            return Some(delta);
+        }
         // Row i of A is λᵢ ≥ 0, row n_λ + i is wᵢ ≥ 0.
         let eq: Vec<usize> = (0..nl).map(|i| if lambda_zero[i] { i } else { nl + i }).collect();
         let ineq: Vec<usize> = (0..nl).map(|i| if lambda_zero[i] { nl + i } else { i }).collect();
@@ -126,21 +144,32 @@ impl ModeRounder {
         let rhs = |rows: &[usize]| rows.iter().map(|&r| -self.b[r]).collect::<Vec<f64>>();
         let qp = QpProblem {
             p: self.p.clone(),
-            q: uz.iter().map(|v| -2.0 * v).collect(),
+            q,
             a_ineq: pick(&ineq),
             b_ineq: rhs(&ineq),
             a_eq: pick(&eq),
             b_eq: rhs(&eq),
         };
         let settings = QpSettings { feas_tol: self.feas_tol, ..QpSettings::default() };
-        let mut solver = DenseQp::new(&qp, settings).ok()?;
-        let sol = solver.solve();
+        let solver = DenseQp::new(&qp, settings).ok()?;
+        self.mode_qps.insert(0, (lambda_zero.to_vec(), solver));
+        let delta = self.finish_mode(lambda_zero, 0);
+        if delta.is_none() {
+            self.mode_qps.remove(0);
+        }
+        self.mode_qps.truncate(MODE_QP_CACHE);
+        delta
+    }
+
+    /// Solves the cached mode QP `k` and checks its point.
+    fn finish_mode(&mut self, lambda_zero: &[bool], k: usize) -> Option<Vec<f64>> {
+        let sol = self.mode_qps[k].1.solve();
         if sol.status != QpStatus::Optimal {
             return None;
         }
         let mut delta = sol.x.clone();
         // λᵢ = 0 is a coordinate: make it exact so the pair's product is exactly 0.
-        for i in 0..nl {
+        for i in 0..self.nl {
             if lambda_zero[i] {
                 delta[self.n_x + i] = 0.0;
             }
@@ -214,7 +243,7 @@ impl ModeRounder {
     }
 
     fn hamming_search(
-        &self,
+        &mut self,
         z: &[f64],
         mode0: &[bool],
         conf: &[f64],
