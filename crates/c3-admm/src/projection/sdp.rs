@@ -1053,8 +1053,8 @@ impl SdpProjection {
             if matches!(sol.status, SdpStatus::Optimal | SdpStatus::Inaccurate) {
                 spectrum = match &self.coords {
                     Some(c) => {
-                        let full = c.lift(&sol.x_blocks[0], &z, self.layout.offset);
-                        bound::moment_spectrum(&full, self.settings.rank_tol)
+                        let (x, off) = (&sol.x_blocks[0], self.layout.offset);
+                        c.lifted_spectrum(x, &z, off, self.settings.rank_tol)
                     }
                     None => bound::moment_spectrum(&sol.x_blocks[0], self.settings.rank_tol),
                 };

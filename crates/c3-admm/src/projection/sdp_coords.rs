@@ -14,7 +14,8 @@
 //!   Schur complement: Q − diag(S, 0) = BᵀQ_rrB ⪰ 0 (B = [Q_rr⁻¹Q_rv I]), so ⟨Q, X⟩ ≥
 //!   ⟨S, X_vv⟩ for every feasible X, with equality exactly when BX = 0, i.e. when the r rows
 //!   of X are the image of its v rows. The optimal moment matrix of the full relaxation is
-//!   therefore T X_v Tᵀ with T the affine map v ↦ δ*(v) ([`Coordinates::lift`]).
+//!   therefore T X_v Tᵀ with T the affine map v ↦ δ*(v); its rank, λ₂/λ₁ and top
+//!   eigenvector are read off without forming it ([`Coordinates::lifted_spectrum`]).
 //!
 //! So the SDP over [1, v] (side 17 instead of 25 for Proposition 1 on pivoting, 27 instead of
 //! 35 for Proposition 2) has the same optimal value and, lifted, the same moment matrix,
@@ -33,6 +34,7 @@ use faer::{Mat, Side};
 use lcs_model::Dims;
 
 use super::ProjectionSetup;
+use super::bound::MomentSpectrum;
 
 /// Relative residual above which a row of [E H] joins the basis B.
 pub(crate) const INDEPENDENT: f64 = 1e-6;
@@ -258,11 +260,64 @@ impl Coordinates {
 
     /// The moment block over [1, s, δ] (s the first `offset` variables, carried as they are)
     /// from the one over [1, s, v]: T X Tᵀ with T the affine map (1, s, v) ↦ (1, s, δ*(v)).
+    /// The projection only needs its spectrum ([`Coordinates::lifted_spectrum`]); the tests
+    /// check both against each other.
+    #[cfg(test)]
     pub(crate) fn lift(&self, x: &Mat<f64>, z: &[f64], offset: usize) -> Mat<f64> {
+        let t = self.lift_map(z, offset);
+        let tx = &t * x;
+        let full = &tx * t.transpose();
+        let n = full.nrows();
+        Mat::from_fn(n, n, |i, j| 0.5 * (full[(i, j)] + full[(j, i)]))
+    }
+
+    /// `moment_spectrum` of the lifted block T X Tᵀ without forming it: with
+    /// TᵀT = LLᵀ, T = QLᵀ for Q with orthonormal columns, so T X Tᵀ = Q (LᵀXL) Qᵀ has the
+    /// eigenvalues of LᵀXL (side 1 + offset + n_v) and zeros, and its top eigenvector is
+    /// Q u = T L⁻ᵀ u for the top eigenvector u of LᵀXL.
+    pub(crate) fn lifted_spectrum(
+        &self,
+        x: &Mat<f64>,
+        z: &[f64],
+        offset: usize,
+        rank_tol: f64,
+    ) -> Option<MomentSpectrum> {
+        let t = self.lift_map(z, offset);
+        let (nf, nr) = (t.nrows(), t.ncols());
+        if x.nrows() != nr
+            || x.ncols() != nr
+            || !(0..nr).all(|j| (0..nr).all(|i| x[(i, j)].is_finite()))
+        {
+            return None;
+        }
+        let llt = (t.transpose() * &t).llt(Side::Lower).ok()?;
+        let l = llt.L().to_owned();
+        let m0 = l.transpose() * x * &l;
+        let m = Mat::from_fn(nr, nr, |i, j| 0.5 * (m0[(i, j)] + m0[(j, i)]));
+        let e = m.self_adjoint_eigen(Side::Lower).ok()?;
+        let s = e.S();
+        let l1 = s[nr - 1];
+        let rank = if l1 > 0.0 { (0..nr).filter(|&k| s[k] > rank_tol * l1).count() } else { 0 };
+        let second = if nr >= 2 { s[nr - 2].max(0.0) } else { 0.0 };
+        let ratio = if nf >= 2 && l1 > 0.0 { second / l1 } else { 0.0 };
+        let x00 = x[(0, 0)].max(f64::MIN_POSITIVE);
+        let first_moments: Vec<f64> =
+            (1..nf).map(|i| (0..nr).map(|k| t[(i, k)] * x[(k, 0)]).sum::<f64>() / x00).collect();
+        // w = L⁻ᵀu, v = T w (unit norm: Q is orthonormal).
+        let mut w = Mat::from_fn(nr, 1, |i, _| e.U()[(i, nr - 1)]);
+        l.transpose().solve_upper_triangular_in_place(&mut w);
+        let v = &t * &w;
+        let v0 = v[(0, 0)];
+        let top_vector = (v0.abs() > 1e-12).then(|| (1..nf).map(|i| v[(i, 0)] / v0).collect());
+        Some(MomentSpectrum { rank, ratio, first_moments, top_vector })
+    }
+
+    /// T: (1, s, v) ↦ (1, s, δ*(v)), of size (1 + offset + n_z) × (1 + offset + n_v).
+    fn lift_map(&self, z: &[f64], offset: usize) -> Mat<f64> {
         let nz = self.dims.n_z();
         let nv = self.n_v();
         let t0 = self.delta(&vec![0.0; nv], z);
-        let t = Mat::from_fn(1 + offset + nz, 1 + offset + nv, |i, j| {
+        Mat::from_fn(1 + offset + nz, 1 + offset + nv, |i, j| {
             if i <= offset {
                 f64::from(u8::from(i == j))
             } else if j == 0 {
@@ -272,17 +327,14 @@ impl Coordinates {
             } else {
                 self.tv[(i - 1 - offset, j - 1 - offset)]
             }
-        });
-        let tx = &t * x;
-        let full = &tx * t.transpose();
-        let n = full.nrows();
-        Mat::from_fn(n, n, |i, j| 0.5 * (full[(i, j)] + full[(j, i)]))
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::projection::sdp::bound;
 
     /// A setup with dependent rows of [E H]: row 1 = −row 0, row 2 = 0, row 3 = 2·row 0 +
     /// row 4, as on pivoting's contacts.
@@ -390,6 +442,36 @@ mod tests {
         for i in 0..12 {
             for j in 0..12 {
                 assert!((full[(i, j)] - one_d[i] * one_d[j]).abs() < 1e-10);
+            }
+        }
+    }
+
+    /// The spectrum read through TᵀT = LLᵀ is that of the lifted block: rank, λ₂/λ₁, first
+    /// moments and the top eigenvector's point, for rank-1 and rank-3 moment blocks.
+    #[test]
+    fn lifted_spectrum_matches_the_lifted_block() {
+        let setup = dependent_setup();
+        let co = Coordinates::new(&setup).unwrap();
+        let z: Vec<f64> = (0..11).map(|j| 0.2 * j as f64 - 0.7).collect();
+        for offset in [0, 2] {
+            let nr = 1 + offset + co.n_v();
+            for rank in [1, 3] {
+                let g = Mat::from_fn(nr, rank, |i, k| {
+                    if i == 0 { 1.0 + k as f64 } else { ((i * 3 + k * 5) % 7) as f64 * 0.3 - 0.8 }
+                });
+                let x = &g * g.transpose();
+                let full = co.lift(&x, &z, offset);
+                let a = bound::moment_spectrum(&full, 1e-9).unwrap();
+                let b = co.lifted_spectrum(&x, &z, offset, 1e-9).unwrap();
+                assert_eq!(a.rank, b.rank, "offset {offset}, rank {rank}");
+                assert!((a.ratio - b.ratio).abs() < 1e-9, "{} vs {}", a.ratio, b.ratio);
+                for (p, q) in a.first_moments.iter().zip(&b.first_moments) {
+                    assert!((p - q).abs() < 1e-9 * (1.0 + p.abs()));
+                }
+                let (ta, tb) = (a.top_vector.unwrap(), b.top_vector.unwrap());
+                for (p, q) in ta.iter().zip(&tb) {
+                    assert!((p - q).abs() < 1e-7 * (1.0 + p.abs()), "{p} vs {q}");
+                }
             }
         }
     }
