@@ -234,6 +234,53 @@ impl SdpProblem {
         self.n_nonneg + self.n_free
     }
 
+    /// The same SDP in the variables X̃_b = D⁻¹X_bD⁻¹ of block `b`, D = diag(d) positive:
+    /// every C_b and A_{i,b} becomes D A D (entries v_ij d_i d_j, low-rank vectors D a), so
+    /// tr(A X) and hence bounds, multipliers and objective values are unchanged. A congruence
+    /// like this is how a caller who knows the scale of the solution (say a moment matrix whose
+    /// variables have very different magnitudes) gives the interior-point method a start at that
+    /// scale; [`crate::SdpSolution::unscale_block`] maps the solution back.
+    pub fn scale_block(&self, b: usize, d: &[f64]) -> Result<SdpProblem, RelaxError> {
+        let n = *self.blocks.get(b).ok_or_else(|| RelaxError::Shape {
+            field: "block".into(),
+            expected: format!("below {}", self.blocks.len()),
+            found: format!("{b}"),
+        })?;
+        if d.len() != n {
+            return Err(RelaxError::Shape {
+                field: "d".into(),
+                expected: format!("length {n}"),
+                found: format!("length {}", d.len()),
+            });
+        }
+        if let Some(k) = d.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(RelaxError::Parameter {
+                field: format!("d[{k}]"),
+                value: d[k],
+                why: "must be positive and finite",
+            });
+        }
+        let scale = |m: &SymMatrix| SymMatrix {
+            dim: m.dim,
+            entries: m.entries.iter().map(|&(i, j, v)| (i, j, v * d[i] * d[j])).collect(),
+            low_rank: m
+                .low_rank
+                .iter()
+                .map(|t| SymOuter {
+                    weight: t.weight,
+                    a: t.a.iter().zip(d).map(|(x, s)| x * s).collect(),
+                    b: t.b.iter().zip(d).map(|(x, s)| x * s).collect(),
+                })
+                .collect(),
+        };
+        let mut out = self.clone();
+        out.c_blocks[b] = scale(&self.c_blocks[b]);
+        for (con, orig) in out.constraints.iter_mut().zip(&self.constraints) {
+            con.a_blocks[b] = scale(&orig.a_blocks[b]);
+        }
+        Ok(out)
+    }
+
     /// Σ_b tr(C_b X_b) + c_linᵀ x + offset.
     pub fn objective(&self, x_blocks: &[Mat<f64>], x_lin: &[f64]) -> f64 {
         let s: f64 = self.c_blocks.iter().zip(x_blocks).map(|(c, x)| c.dot(x)).sum();

@@ -67,6 +67,25 @@ pub struct SdpSolution {
 }
 
 impl SdpSolution {
+    /// Maps a solution of [`SdpProblem::scale_block`]`(b, d)` back to the unscaled SDP:
+    /// X_b = D X̃_b D and S_b = D⁻¹ S̃_b D⁻¹ (y, the linear part and the objectives are the
+    /// same); the residuals stay those of the scaled solve until [`SdpSolution::evaluate`].
+    /// A block index or a `d` of the wrong size leaves the solution unchanged.
+    pub fn unscale_block(&mut self, b: usize, d: &[f64]) {
+        let (Some(x), Some(s)) = (self.x_blocks.get_mut(b), self.s_blocks.get_mut(b)) else {
+            return;
+        };
+        if x.nrows() != d.len() || s.nrows() != d.len() {
+            return;
+        }
+        for j in 0..d.len() {
+            for i in 0..d.len() {
+                x[(i, j)] *= d[i] * d[j];
+                s[(i, j)] /= d[i] * d[j];
+            }
+        }
+    }
+
     /// Recomputes the objectives and residuals of the current point against `problem`.
     pub fn evaluate(&mut self, problem: &SdpProblem) {
         self.primal_objective = problem.objective(&self.x_blocks, &self.x_lin);

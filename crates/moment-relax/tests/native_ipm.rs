@@ -7,6 +7,7 @@ use faer::{Mat, Side};
 use moment_relax::{
     NativeIpm, SdpConstraint, SdpProblem, SdpSolver, SdpStatus, SymMatrix, residuals,
 };
+use rand::Rng;
 
 #[test]
 fn trace_one_gives_the_smallest_eigenvalue() {
@@ -103,4 +104,42 @@ fn a_workspace_with_a_new_objective_solves_as_a_fresh_one() {
     let mut wrong = p.c_blocks.clone();
     wrong[0] = SymMatrix::zeros(p.blocks[0] + 1);
     assert!(ws.set_objective(&wrong, &p.c_lin, 0.0).is_err());
+}
+
+/// `scale_block` is an exact change of variables: the scaled SDP solves to the same objective,
+/// and `unscale_block` maps its X back onto a feasible point of the original with the same
+/// multipliers; bad scalings are typed errors.
+#[test]
+fn a_block_congruence_solves_the_same_sdp() {
+    let mut r = common::rng(5);
+    let mut compared = 0;
+    for seed in 0..20 {
+        let p = common::random_sdp(seed);
+        let d: Vec<f64> = (0..p.blocks[0]).map(|_| 10f64.powf(r.random_range(-1.0..1.0))).collect();
+        let scaled = p.scale_block(0, &d).unwrap();
+        let a = NativeIpm::default().solve(&p).unwrap();
+        let mut b = NativeIpm::default().solve(&scaled).unwrap();
+        if a.status != SdpStatus::Optimal || b.status != SdpStatus::Optimal {
+            continue;
+        }
+        compared += 1;
+        let tol = 1e-6 * (1.0 + a.primal_objective.abs());
+        assert!((a.primal_objective - b.primal_objective).abs() < tol, "seed {seed}");
+        b.unscale_block(0, &d);
+        b.evaluate(&p);
+        assert!((b.primal_objective - a.primal_objective).abs() < tol, "seed {seed}");
+        assert!(
+            b.residuals.primal < 1e-6 && b.residuals.dual < 1e-6,
+            "seed {seed}: {:?}",
+            b.residuals
+        );
+    }
+    assert!(compared >= 10, "only {compared} comparable solves");
+    let p = common::random_sdp(1);
+    let n = p.blocks[0];
+    assert!(p.scale_block(0, &vec![1.0; n + 1]).is_err());
+    assert!(p.scale_block(p.blocks.len(), &vec![1.0; n]).is_err());
+    let mut bad = vec![1.0; n];
+    bad[0] = 0.0;
+    assert!(p.scale_block(0, &bad).is_err());
 }

@@ -457,6 +457,9 @@ pub struct SdpProjection {
     rlt_active: Vec<bool>,
     /// The workspace of `base`'s SDP.
     ipm: IpmCache,
+    /// The magnitudes of the current target's POP variables (see
+    /// [`SdpProjection::variable_scales`]), for the last retry of a failed SDP.
+    target_scales: Option<Vec<f64>>,
     last: Option<SdpProjectionReport>,
 }
 
@@ -582,6 +585,7 @@ impl SdpProjection {
             rounder,
             rlt_active: Vec::new(),
             ipm: IpmCache::default(),
+            target_scales: None,
             last: None,
         })
     }
@@ -906,20 +910,53 @@ impl SdpProjection {
         self.retry_failed(sdp, sol)
     }
 
-    /// The retry of [`Self::solve_sdp`] with the row scaling toggled, if `sol` failed.
+    /// The retries of [`Self::solve_sdp`] if `sol` failed: with the row scaling toggled, then
+    /// in variables scaled to the target's magnitudes ([`Self::variable_scales`]: the moment
+    /// block X = D X̃ D, an exact change of variables, so the method starts at the solution's
+    /// scale). At σ = 0.5 pivoting targets reach forces of 10²–10³ beside states of order 1
+    /// under weights 1000 and 1, and every one of the 33 sdp-tight SDPs that failed in a
+    /// 2800-step run (seed 10) failed both ways unscaled but solved scaled, with η ≤ 2e-9.
     fn retry_failed(
         &self,
         sdp: &SdpProblem,
         sol: Option<moment_relax::SdpSolution>,
     ) -> (Option<moment_relax::SdpSolution>, bool) {
-        if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed) {
-            let ipm = IpmSettings { scale: !self.settings.ipm.scale, ..self.settings.ipm.clone() };
-            let retry = NativeIpm::new(ipm).solve(sdp).ok();
-            if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
-                return (retry, true);
-            }
+        if sol.as_ref().is_some_and(|s| s.status != SdpStatus::Failed) {
+            return (sol, false);
+        }
+        let ipm = IpmSettings { scale: !self.settings.ipm.scale, ..self.settings.ipm.clone() };
+        let retry = NativeIpm::new(ipm).solve(sdp).ok();
+        if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
+            return (retry, true);
+        }
+        if let Some(d) = &self.target_scales
+            && let Ok(scaled) = sdp.scale_block(0, d)
+            && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
+            && s.status != SdpStatus::Failed
+        {
+            s.unscale_block(0, d);
+            s.evaluate(sdp);
+            return (Some(s), true);
         }
         (sol, false)
+    }
+
+    /// max(1, |·|) of the target's value of every variable of the moment block's basis
+    /// [1, s, POP variables]: 1 for the constant and for s, |zⱼ| for δ, and in complementarity
+    /// coordinates the target's λ and basis slacks w_B(z).
+    fn variable_scales(&self, z: &[f64]) -> Vec<f64> {
+        let big = |v: f64| v.abs().max(1.0);
+        let (n_x, nl) = (self.setup.dims.n_x, self.setup.dims.n_lambda);
+        let mut d = vec![1.0; 1 + self.layout.offset];
+        match &self.coords {
+            Some(c) => {
+                let w = self.setup.slack(z);
+                d.extend(z[n_x..n_x + nl].iter().map(|&v| big(v)));
+                d.extend(c.basis().iter().map(|&i| big(w[i])));
+            }
+            None => d.extend(z.iter().map(|&v| big(v))),
+        }
+        d
     }
 
     /// [`Self::solve_sdp`] for the SDP of `base` with the target's objective: the cached
@@ -979,6 +1016,7 @@ impl SdpProjection {
             rep.time_s = t0.elapsed().as_secs_f64();
             return rep;
         };
+        self.target_scales = Some(self.variable_scales(&z));
         let ts = Instant::now();
         // The box point can be missing only for sdp-tight with bounds: no complementary
         // point for the box, i.e. the exact B&B (if enabled) found none either.

@@ -1,0 +1,36 @@
+//! Badly scaled targets: three `sdp-tight` projections recorded from our own pivoting closed
+//! loop at σ = 0.5 (seed 10, `tests/data/tight_badly_scaled.jsonl`), where the forces of the
+//! target reach 10²–10³ beside states of order 1 under weights 1000 and 1. The interior-point
+//! method fails on their SDPs with and without its row scaling; the projection's last retry,
+//! in variables scaled to the target's magnitudes, must solve them, so the certified bound is
+//! tight (η ≤ 1e-6) instead of the failed solve's η ≈ 1, and it stays below the B&B optimum.
+
+mod support;
+
+use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings};
+use c3_admm::{ProjectionProblem, ProjectionProblemData};
+
+#[test]
+fn badly_scaled_targets_are_solved_by_the_scaled_retry() {
+    let text = include_str!("data/tight_badly_scaled.jsonl");
+    let mut n = 0;
+    for (k, line) in text.lines().enumerate() {
+        let d: ProjectionProblemData = serde_json::from_str(line).expect("json");
+        let p: ProjectionProblem = d.try_into().expect("problem");
+        let opt = support::exact_optimum(&p);
+        let mut proj =
+            SdpProjection::new(p.setup().clone(), SdpRelaxationKind::Tight, SdpSettings::default())
+                .expect("setup");
+        let rep = proj.solve(p.z());
+        assert!(rep.status.is_success(), "[{k}]: {:?}", rep.status);
+        assert!(rep.ipm_retried, "[{k}]: solved without a retry");
+        let lb = rep.lower_bound.expect("bound");
+        assert!(lb <= opt + 1e-7 * (1.0 + opt.abs()), "[{k}]: bound {lb} above the optimum {opt}");
+        let eta = rep.eta.expect("eta");
+        assert!(eta <= 1e-6, "[{k}]: η = {eta} ({:?})", rep.sdp_status);
+        let (comp, feas) = p.setup().violations(&rep.delta);
+        assert!(comp <= 1e-9 && feas <= 1e-9, "[{k}]: δ̂ violates ({comp:e}, {feas:e})");
+        n += 1;
+    }
+    assert_eq!(n, 3);
+}
