@@ -457,9 +457,6 @@ pub struct SdpProjection {
     rlt_active: Vec<bool>,
     /// The workspace of `base`'s SDP.
     ipm: IpmCache,
-    /// The magnitudes of the current target's POP variables (see
-    /// [`SdpProjection::variable_scales`]), for the last retry of a failed SDP.
-    target_scales: Option<Vec<f64>>,
     last: Option<SdpProjectionReport>,
 }
 
@@ -537,12 +534,10 @@ impl SdpProjection {
         let chordal = match (&base, settings.chordal) {
             (Some((r, sdp)), true) => {
                 let generic: Vec<f64> = (0..nz).map(|j| 1.0 + 0.1 * j as f64).collect();
-                let objective = space.objective(&setup, &generic);
-                let (mut c, c0) =
-                    r.linear_functional(&objective).map_err(|e| setup_error(kind, e))?;
-                c.add_entry(0, 0, c0);
                 let mut probe = sdp.clone();
-                probe.c_blocks[0] = c;
+                probe.c_blocks[0] = space
+                    .lifted_objective(&setup, r, &generic)
+                    .map_err(|e| setup_error(kind, e))?;
                 Chordal::new(&probe).map_err(|e| setup_error(kind, e))?
             }
             _ => None,
@@ -585,7 +580,6 @@ impl SdpProjection {
             rounder,
             rlt_active: Vec::new(),
             ipm: IpmCache::default(),
-            target_scales: None,
             last: None,
         })
     }
@@ -766,7 +760,7 @@ impl SdpProjection {
                     (r.sdp().clone(), index)
                 }
             };
-            let (sol, retried) = self.solve_sdp(&sdp);
+            let (sol, retried) = self.solve_sdp(&sdp, z);
             out.solves += 1 + usize::from(retried);
             out.iterations += sol.as_ref().map_or(0, |s| s.iterations);
             out.retried |= retried;
@@ -826,9 +820,8 @@ impl SdpProjection {
         mask: &[bool],
     ) -> Result<(SdpProblem, Vec<Option<usize>>), String> {
         let (relaxation, whole, index) = base;
-        let objective = self.space().objective(&self.setup, z);
-        let (mut c, c0) = relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
-        c.add_entry(0, 0, c0);
+        let c =
+            self.space().lifted_objective(&self.setup, relaxation, z).map_err(|e| e.to_string())?;
         let mut keep = vec![true; whole.constraints.len()];
         for (k, i) in index.iter().enumerate() {
             if let Some(i) = *i
@@ -881,16 +874,10 @@ impl SdpProjection {
     fn sdp_for(&mut self, z: &[f64]) -> Result<BuiltSdp, String> {
         match &self.base {
             Some((relaxation, base)) => {
-                let c = match self.space().objective_matrix(z) {
-                    Some(c) => c,
-                    None => {
-                        let objective = self.space().objective(&self.setup, z);
-                        let (mut c, c0): (SymMatrix, f64) =
-                            relaxation.linear_functional(&objective).map_err(|e| e.to_string())?;
-                        c.add_entry(0, 0, c0);
-                        c
-                    }
-                };
+                let c = self
+                    .space()
+                    .lifted_objective(&self.setup, relaxation, z)
+                    .map_err(|e| e.to_string())?;
                 let mut sdp = base.clone();
                 sdp.c_blocks[0] = c;
                 Ok((sdp, None, Vec::new()))
@@ -905,9 +892,9 @@ impl SdpProjection {
     /// Solves one SDP with the native IPM and, if that fails, once more with the row scaling
     /// toggled (it helps some instances and breaks others, see [`SdpSettings::ipm`]); the
     /// flag says whether the retry's solution is returned.
-    fn solve_sdp(&self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
+    fn solve_sdp(&self, sdp: &SdpProblem, z: &[f64]) -> (Option<moment_relax::SdpSolution>, bool) {
         let sol = NativeIpm::new(self.settings.ipm.clone()).solve(sdp).ok();
-        self.retry_failed(sdp, sol)
+        self.retry_failed(sdp, z, sol)
     }
 
     /// The retries of [`Self::solve_sdp`] if `sol` failed: with the row scaling toggled, then
@@ -915,10 +902,11 @@ impl SdpProjection {
     /// block X = D X̃ D, an exact change of variables, so the method starts at the solution's
     /// scale). At σ = 0.5 pivoting targets reach forces of 10²–10³ beside states of order 1
     /// under weights 1000 and 1, and every one of the 33 sdp-tight SDPs that failed in a
-    /// 2800-step run (seed 10) failed both ways unscaled but solved scaled, with η ≤ 2e-9.
+    /// 2800-step run (seed 10) failed both ways unscaled but solved scaled, with η ≤ 5e-8.
     fn retry_failed(
         &self,
         sdp: &SdpProblem,
+        z: &[f64],
         sol: Option<moment_relax::SdpSolution>,
     ) -> (Option<moment_relax::SdpSolution>, bool) {
         if sol.as_ref().is_some_and(|s| s.status != SdpStatus::Failed) {
@@ -929,12 +917,12 @@ impl SdpProjection {
         if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
             return (retry, true);
         }
-        if let Some(d) = &self.target_scales
-            && let Ok(scaled) = sdp.scale_block(0, d)
+        let d = self.variable_scales(z);
+        if let Ok(scaled) = sdp.scale_block(0, &d)
             && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
             && s.status != SdpStatus::Failed
         {
-            s.unscale_block(0, d);
+            s.unscale_block(0, &d);
             s.evaluate(sdp);
             return (Some(s), true);
         }
@@ -964,7 +952,11 @@ impl SdpProjection {
     /// With the chordal decomposition the decomposed SDP is solved and its solution completed
     /// (an objective outside the decomposed pattern, which a generic target rules out, is
     /// solved whole).
-    fn solve_fixed(&mut self, sdp: &SdpProblem) -> (Option<moment_relax::SdpSolution>, bool) {
+    fn solve_fixed(
+        &mut self,
+        sdp: &SdpProblem,
+        z: &[f64],
+    ) -> (Option<moment_relax::SdpSolution>, bool) {
         let t0 = Instant::now();
         let ipm = &self.settings.ipm;
         let sol = match &self.chordal {
@@ -979,7 +971,7 @@ impl SdpProjection {
             s.solve_time_s = t0.elapsed().as_secs_f64();
             s
         });
-        self.retry_failed(sdp, sol)
+        self.retry_failed(sdp, z, sol)
     }
 
     /// Projects `target` (only its (x, λ, u) part is read) and returns the full report. A
@@ -1016,7 +1008,6 @@ impl SdpProjection {
             rep.time_s = t0.elapsed().as_secs_f64();
             return rep;
         };
-        self.target_scales = Some(self.variable_scales(&z));
         let ts = Instant::now();
         // The box point can be missing only for sdp-tight with bounds: no complementary
         // point for the box, i.e. the exact B&B (if enabled) found none either.
@@ -1054,12 +1045,15 @@ impl SdpProjection {
             } else {
                 self.tight_relaxation_with(&z, false).ok().map(|(r, _)| {
                     let sdp1 = r.sdp().clone();
-                    let (sol1, _) = self.solve_sdp(&sdp1);
+                    let (sol1, _) = self.solve_sdp(&sdp1, &z);
                     (sdp1, sol1)
                 })
             };
-            let (mut sol, retried) =
-                if self.base.is_some() { self.solve_fixed(&sdp) } else { self.solve_sdp(&sdp) };
+            let (mut sol, retried) = if self.base.is_some() {
+                self.solve_fixed(&sdp, &z)
+            } else {
+                self.solve_sdp(&sdp, &z)
+            };
             rep.ipm_retried = retried;
             rep.sdp_solves = 1 + usize::from(retried) + usize::from(order1.is_some());
             if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)

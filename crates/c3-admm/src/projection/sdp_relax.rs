@@ -99,6 +99,23 @@ impl Space<'_> {
         Some(c)
     }
 
+    /// The lifted objective C of `relaxation` (order 1, over this space) for the target z,
+    /// constant at (0, 0): [`Space::objective_matrix`] in complementarity coordinates, else the
+    /// linear functional of [`Space::objective`].
+    pub(crate) fn lifted_objective(
+        &self,
+        setup: &ProjectionSetup,
+        relaxation: &Relaxation,
+        z: &[f64],
+    ) -> Result<SymMatrix, RelaxError> {
+        if let Some(c) = self.objective_matrix(z) {
+            return Ok(c);
+        }
+        let (mut c, c0) = relaxation.linear_functional(&self.objective(setup, z))?;
+        c.add_entry(0, 0, c0);
+        Ok(c)
+    }
+
     /// The objective: (δ − z)ᵀU(δ − z), or its minimum over the eliminated directions.
     pub(crate) fn objective(&self, setup: &ProjectionSetup, z: &[f64]) -> Polynomial {
         match self {
