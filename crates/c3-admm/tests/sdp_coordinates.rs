@@ -1,13 +1,16 @@
-//! `sdp-lcp` and `sdp-miqp` solved in complementarity coordinates (`SdpSettings::reduce`)
-//! and with the chordal decomposition (`SdpSettings::chordal`), both on by default, give the
-//! relaxation of the report's variables: the same SDP value and lower bound as the whole SDP
-//! in δ, on smaller SDPs, on the public data and on random problems with dependent rows of
-//! [E H].
+//! `sdp-lcp` and `sdp-miqp` solved in complementarity coordinates (`SdpSettings::reduce`),
+//! with the chordal decomposition (`SdpSettings::chordal`) and, for `sdp-miqp`, with s
+//! projected out (`SdpSettings::eliminate_s`), all on by default, give the relaxation of the
+//! report's variables: the same SDP value and lower bound as the whole SDP in δ, on smaller
+//! SDPs, on the public data and on random problems with dependent rows of [E H]; with s
+//! projected out the completed solution is one of Proposition 2's SDP (its residuals there),
+//! also when small big-M caps bind.
 
 mod support;
 
 use c3_admm::ProjectionProblem;
 use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings};
+use moment_relax::SdpStatus;
 use proptest::prelude::*;
 
 const KINDS: [SdpRelaxationKind; 2] = [SdpRelaxationKind::Lcp, SdpRelaxationKind::Miqp];
@@ -18,15 +21,17 @@ fn solve(
     kind: SdpRelaxationKind,
     reduce: bool,
     chordal: bool,
+    eliminate_s: bool,
 ) -> (f64, Option<f64>, usize, bool) {
-    let settings = SdpSettings { reduce, chordal, ..SdpSettings::default() };
+    let settings = SdpSettings { reduce, chordal, eliminate_s, ..SdpSettings::default() };
     let mut proj = SdpProjection::new(p.setup().clone(), kind, settings).expect("setup");
     let rep = proj.solve(p.z());
-    assert!(
-        rep.status.is_success(),
-        "{kind:?} reduce={reduce} chordal={chordal}: {:?}",
-        rep.status
-    );
+    let what = format!("{kind:?} reduce={reduce} chordal={chordal} eliminate_s={eliminate_s}");
+    assert!(rep.status.is_success(), "{what}: {:?}", rep.status);
+    // The reported residuals are those of the SDP of `sdp_size` (with s eliminated: of the
+    // completed solution on Proposition 2's SDP).
+    let r = rep.residuals;
+    assert!(r.primal < 1e-6 && r.dual < 1e-6, "{what}: residuals {r:?}");
     (rep.sdp_dual, rep.lower_bound, rep.sdp_size.0, proj.reduced())
 }
 
@@ -36,25 +41,37 @@ fn solve(
 fn agree(p: &ProjectionProblem, opt: f64, what: &str) -> Result<Option<usize>, String> {
     let mut side = None;
     for kind in KINDS {
-        let (d_full, lb_full, n_full, r_full) = solve(p, kind, false, false);
-        let (d_red, lb_red, n_red, r_red) = solve(p, kind, true, false);
-        let (d_ch, lb_ch, _, _) = solve(p, kind, true, true);
+        let (d_full, lb_full, n_full, r_full) = solve(p, kind, false, false, false);
+        let (d_red, lb_red, n_red, r_red) = solve(p, kind, true, false, false);
+        let (d_ch, lb_ch, _, _) = solve(p, kind, true, true, false);
+        // s projected out, in coordinates and in δ (the setting only acts on sdp-miqp).
+        let (d_el, lb_el, n_el, _) = solve(p, kind, true, true, true);
+        let (d_el_full, lb_el_full, _, _) = solve(p, kind, false, false, true);
         if r_full {
             return Err(format!("{what} {kind:?}: reduce = false still reduced"));
         }
+        if n_el != n_red {
+            return Err(format!("{what} {kind:?}: reported side {n_el} with s eliminated"));
+        }
+        let variants = [
+            ("reduced", d_red, lb_red),
+            ("reduced + chordal", d_ch, lb_ch),
+            ("reduced, s eliminated", d_el, lb_el),
+            ("δ, s eliminated", d_el_full, lb_el_full),
+        ];
         let tol = 1e-6 * (1.0 + d_full.abs());
-        for (name, d) in [("reduced", d_red), ("reduced + chordal", d_ch)] {
+        for (name, d, _) in variants {
             if (d_full - d).abs() > tol {
                 return Err(format!("{what} {kind:?}: {name} SDP value {d} vs {d_full} in δ"));
             }
         }
         let opt_tol = 1e-7 * (1.0 + opt.abs());
-        for lb in [lb_full, lb_red, lb_ch].into_iter().flatten() {
+        for lb in std::iter::once(lb_full).chain(variants.map(|v| v.2)).flatten() {
             if lb > opt + opt_tol {
                 return Err(format!("{what} {kind:?}: lower bound {lb} above the optimum {opt}"));
             }
         }
-        for (name, lb) in [("reduced", lb_red), ("reduced + chordal", lb_ch)] {
+        for (name, _, lb) in variants {
             if let (Some(a), Some(b)) = (lb_full, lb)
                 && (a - b).abs() > 1e-6 * (1.0 + a.abs())
             {
@@ -80,21 +97,63 @@ fn public_projections_match_the_relaxation_in_delta() {
         for (k, (p, opt)) in cases.iter().enumerate().step_by(2) {
             let side = agree(p, *opt, &format!("{file}[{k}]")).unwrap_or_else(|e| panic!("{e}"));
             // Pivoting's [E H] has rank 6 of 10: X over [1, λ, w_B] has side 1 + 10 + 6, and
-            // Proposition 2's Y over [1, s, λ, w_B] splits into that block and ones of [1, s].
+            // Proposition 2's Y over [1, s, λ, w_B] splits into that block and ones of [1, s];
+            // with s projected out only the first is left.
             if reduced_side > 0 {
                 assert_eq!(side, Some(reduced_side), "{file}[{k}]");
-                let miqp = SdpProjection::new(
-                    p.setup().clone(),
-                    SdpRelaxationKind::Miqp,
-                    SdpSettings::default(),
-                )
-                .expect("setup");
-                let blocks = miqp.solved_blocks().expect("blocks");
-                assert_eq!(blocks.iter().max(), Some(&reduced_side), "{file}[{k}]: {blocks:?}");
-                assert_eq!(blocks.iter().sum::<usize>() - (blocks.len() - 1), 27, "{blocks:?}");
+                let blocks = |eliminate_s| {
+                    let settings = SdpSettings { eliminate_s, ..SdpSettings::default() };
+                    SdpProjection::new(p.setup().clone(), SdpRelaxationKind::Miqp, settings)
+                        .expect("setup")
+                        .solved_blocks()
+                        .expect("blocks")
+                };
+                assert_eq!(blocks(true), vec![reduced_side], "{file}[{k}]");
+                let split = blocks(false);
+                assert_eq!(split.iter().max(), Some(&reduced_side), "{file}[{k}]: {split:?}");
+                assert_eq!(split.iter().sum::<usize>() - (split.len() - 1), 27, "{split:?}");
             }
         }
     }
+}
+
+/// With a big-M small enough that the caps λᵢ + wᵢ ≤ M bind, Proposition 2's value rises
+/// above the M = 1000 one; projecting s out (which then solves the SDP with the caps) still
+/// gives Proposition 2's value, in coordinates and in δ.
+#[test]
+fn binding_big_m_caps_keep_the_eliminated_sdp_equal_to_proposition_2() {
+    let cases = support::load_projections("pivot_projections_public.json");
+    let mut binding = 0;
+    for (k, (p, _)) in cases.iter().enumerate().step_by(6) {
+        let value = |big_m: f64, reduce: bool, eliminate_s: bool| {
+            let mut setup = p.setup().clone();
+            setup.big_m = big_m;
+            let settings = SdpSettings { reduce, eliminate_s, ..SdpSettings::default() };
+            let mut proj =
+                SdpProjection::new(setup, SdpRelaxationKind::Miqp, settings).expect("setup");
+            let rep = proj.solve(p.z());
+            let r = rep.residuals;
+            // Inaccurate: the gap stalled above the IPM's 1e-8 (seen once, at 5e-8).
+            let solved = matches!(rep.sdp_status, SdpStatus::Optimal | SdpStatus::Inaccurate);
+            let ok = solved && r.primal < 1e-6 && r.dual < 1e-6;
+            ok.then_some(rep.sdp_dual)
+        };
+        let Some(loose) = value(1000.0, true, false) else { continue };
+        for big_m in [0.5, 2.0, 8.0] {
+            let Some(prop2) = value(big_m, false, false) else { continue };
+            for reduce in [true, false] {
+                let el = value(big_m, reduce, true).expect("the eliminated SDP solves");
+                assert!(
+                    (el - prop2).abs() <= 1e-6 * (1.0 + prop2.abs()),
+                    "[{k}] M = {big_m} reduce = {reduce}: {el} vs Proposition 2's {prop2}"
+                );
+            }
+            if prop2 > loose + 1e-6 * (1.0 + loose.abs()) {
+                binding += 1;
+            }
+        }
+    }
+    assert!(binding >= 3, "only {binding} cases where the caps bind");
 }
 
 /// Random projections whose [E H] has exactly dependent rows (a mirrored row, a zero row

@@ -76,20 +76,29 @@ impl SymMatrix {
     /// The dense symmetric matrix.
     pub fn to_dense(&self) -> Mat<f64> {
         let mut m = Mat::<f64>::zeros(self.dim, self.dim);
+        self.add_scaled_to(&mut m, 1.0);
+        m
+    }
+
+    /// m += α·A for a dense `m` of side `dim` (both triangles), without forming A.
+    ///
+    /// # Panics
+    /// If `m` is smaller than `dim × dim`.
+    pub fn add_scaled_to(&self, m: &mut Mat<f64>, alpha: f64) {
         for &(i, j, v) in &self.entries {
-            m[(i, j)] += v;
+            m[(i, j)] += alpha * v;
             if i != j {
-                m[(j, i)] += v;
+                m[(j, i)] += alpha * v;
             }
         }
         for t in &self.low_rank {
-            for i in 0..self.dim {
-                for j in 0..self.dim {
-                    m[(i, j)] += 0.5 * t.weight * (t.a[i] * t.b[j] + t.b[i] * t.a[j]);
+            let w = 0.5 * alpha * t.weight;
+            for j in 0..self.dim {
+                for i in 0..self.dim {
+                    m[(i, j)] += w * (t.a[i] * t.b[j] + t.b[i] * t.a[j]);
                 }
             }
         }
-        m
     }
 
     /// tr(A X) for a dense symmetric X.

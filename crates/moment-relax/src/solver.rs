@@ -147,12 +147,7 @@ pub fn residuals(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
             if a.is_empty() || yi == 0.0 {
                 continue;
             }
-            let ad = a.to_dense();
-            for j in 0..dim {
-                for i in 0..dim {
-                    r[(i, j)] -= yi * ad[(i, j)];
-                }
-            }
+            a.add_scaled_to(&mut r, -yi);
         }
         for j in 0..dim {
             for i in 0..dim {

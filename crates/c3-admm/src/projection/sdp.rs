@@ -41,6 +41,8 @@
 mod bound;
 #[path = "sdp_coords.rs"]
 mod coords;
+#[path = "sdp_elim.rs"]
+mod elim;
 #[path = "sdp_relax.rs"]
 mod relax;
 #[path = "sdp_round.rs"]
@@ -59,6 +61,7 @@ use serde::{Deserialize, Serialize};
 use super::{Projection, ProjectionSetup, ProjectionStats, ProjectionStatus};
 use crate::error::C3Error;
 use coords::Coordinates;
+use elim::Eliminated;
 use relax::{Layout, Space, TightParts};
 use round::{ModeRounder, Rounded};
 
@@ -253,7 +256,16 @@ pub struct SdpSettings {
     /// blocks, with the moment matrix completed afterwards. On Proposition 2 the s variables
     /// only meet the constant monomial, so Y over [1, s, δ] splits into the blocks of
     /// [1, δ] and [1, s]; Proposition 1's block is dense and stays whole. Default true.
+    /// `sdp-miqp` does not use it while [`Self::eliminate_s`] is on.
     pub chordal: bool,
+    /// Solve `sdp-miqp` with s projected out: the SDP over [1, v] (v = δ, or the
+    /// coordinates of [`Self::reduce`]) with the rows w ≥ 0, λ ≥ 0 and λᵢ + wᵢ ≤ M has
+    /// Proposition 2's optimal value, and each of its solutions completes to one of
+    /// Proposition 2's SDP (the `sdp_elim` module has the proof), which is then evaluated,
+    /// certified and rounded as before. On pivoting it solves one block of side 17 with 31
+    /// rows instead of Proposition 2's 27 (blocks 17, 5, 5, 3 with the chordal split) with
+    /// 54. Default true.
+    pub eliminate_s: bool,
 }
 
 /// The `ipm` section of a settings file over [`SdpSettings::default`]'s IPM settings:
@@ -285,6 +297,7 @@ impl Default for SdpSettings {
             tight: TightOptions::default(),
             reduce: true,
             chordal: true,
+            eliminate_s: true,
         }
     }
 }
@@ -447,6 +460,9 @@ pub struct SdpProjection {
     base: Option<(Relaxation, SdpProblem)>,
     /// The chordal decomposition of `base`'s SDP ([`SdpSettings::chordal`]), when it splits.
     chordal: Option<Chordal>,
+    /// `sdp-miqp`'s SDP with s projected out ([`SdpSettings::eliminate_s`]) without and with
+    /// the caps λᵢ + wᵢ ≤ M, solved instead of `base`'s and completed to a solution of it.
+    eliminated: Option<(Eliminated, Eliminated)>,
     /// For `sdp-tight` with lazy RLT and no box: the relaxation with every product, built
     /// once (z = 0), that each solve filters to its working set, and each product's
     /// constraint index in it.
@@ -455,8 +471,10 @@ pub struct SdpProjection {
     rounder: ModeRounder,
     /// `sdp-tight`'s lazy RLT working set (over `relax::rlt_pairs`), kept between calls.
     rlt_active: Vec<bool>,
-    /// The workspace of `base`'s SDP.
+    /// The workspace of `base`'s SDP (with s eliminated: of the SDP without the caps).
     ipm: IpmCache,
+    /// With s eliminated: the workspace of the SDP with the caps.
+    ipm_capped: IpmCache,
     last: Option<SdpProjectionReport>,
 }
 
@@ -530,8 +548,16 @@ impl SdpProjection {
             Ok::<_, C3Error>((r, sdp))
         })
         .transpose()?;
+        let eliminated = match &base {
+            Some((prop2, _)) if kind == SdpRelaxationKind::Miqp && settings.eliminate_s => {
+                let small = space_of(Layout { offset: 0, ..layout }, coords.as_ref());
+                Eliminated::new(&setup, small, prop2, &zero, false)
+                    .zip(Eliminated::new(&setup, small, prop2, &zero, true))
+            }
+            _ => None,
+        };
         // The pattern of C must not depend on the target: take it at a generic one.
-        let chordal = match (&base, settings.chordal) {
+        let chordal = match (&base, settings.chordal && eliminated.is_none()) {
             (Some((r, sdp)), true) => {
                 let generic: Vec<f64> = (0..nz).map(|j| 1.0 + 0.1 * j as f64).collect();
                 let mut probe = sdp.clone();
@@ -575,11 +601,13 @@ impl SdpProjection {
             coords,
             base,
             chordal,
+            eliminated,
             tight_base,
             u_inv_diag,
             rounder,
             rlt_active: Vec::new(),
             ipm: IpmCache::default(),
+            ipm_capped: IpmCache::default(),
             last: None,
         })
     }
@@ -606,11 +634,17 @@ impl SdpProjection {
     /// [`SdpSettings::reduce`] and [`SdpSettings::chordal`]); `None` for `sdp-tight`, whose
     /// SDP changes with its working set.
     pub fn solved_blocks(&self) -> Option<Vec<usize>> {
-        match (&self.chordal, &self.base) {
-            (Some(ch), _) => Some(ch.problem().blocks.clone()),
-            (None, Some((_, sdp))) => Some(sdp.blocks.clone()),
+        match (&self.eliminated, &self.chordal, &self.base) {
+            (Some((el, _)), _, _) => Some(el.sdp.blocks.clone()),
+            (None, Some(ch), _) => Some(ch.problem().blocks.clone()),
+            (None, None, Some((_, sdp))) => Some(sdp.blocks.clone()),
             _ => None,
         }
+    }
+
+    /// The variables of `sdp-miqp`'s SDP with s projected out.
+    fn small_space(&self) -> Space<'_> {
+        space_of(Layout { offset: 0, ..self.layout }, self.coords.as_ref())
     }
 
     /// Which relaxation this solves.
@@ -894,7 +928,7 @@ impl SdpProjection {
     /// flag says whether the retry's solution is returned.
     fn solve_sdp(&self, sdp: &SdpProblem, z: &[f64]) -> (Option<moment_relax::SdpSolution>, bool) {
         let sol = NativeIpm::new(self.settings.ipm.clone()).solve(sdp).ok();
-        self.retry_failed(sdp, z, sol)
+        self.retry_failed(sdp, z, sol, self.layout.offset)
     }
 
     /// The retries of [`Self::solve_sdp`] if `sol` failed: with the row scaling toggled, then
@@ -903,11 +937,13 @@ impl SdpProjection {
     /// scale). At σ = 0.5 pivoting targets reach forces of 10²–10³ beside states of order 1
     /// under weights 1000 and 1, and every one of the 33 sdp-tight SDPs that failed in a
     /// 2800-step run (seed 10) failed both ways unscaled but solved scaled, with η ≤ 5e-8.
+    /// `offset`: the number of s leading the POP variables of `sdp`.
     fn retry_failed(
         &self,
         sdp: &SdpProblem,
         z: &[f64],
         sol: Option<moment_relax::SdpSolution>,
+        offset: usize,
     ) -> (Option<moment_relax::SdpSolution>, bool) {
         if sol.as_ref().is_some_and(|s| s.status != SdpStatus::Failed) {
             return (sol, false);
@@ -917,7 +953,7 @@ impl SdpProjection {
         if retry.as_ref().is_some_and(|r| r.status != SdpStatus::Failed) {
             return (retry, true);
         }
-        let d = self.variable_scales(z);
+        let d = self.variable_scales(z, offset);
         if let Ok(scaled) = sdp.scale_block(0, &d)
             && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
             && s.status != SdpStatus::Failed
@@ -931,11 +967,11 @@ impl SdpProjection {
 
     /// max(1, |·|) of the target's value of every variable of the moment block's basis
     /// [1, s, POP variables]: 1 for the constant and for s, |zⱼ| for δ, and in complementarity
-    /// coordinates the target's λ and basis slacks w_B(z).
-    fn variable_scales(&self, z: &[f64]) -> Vec<f64> {
+    /// coordinates the target's λ and basis slacks w_B(z); `offset` s lead the variables.
+    fn variable_scales(&self, z: &[f64], offset: usize) -> Vec<f64> {
         let big = |v: f64| v.abs().max(1.0);
         let (n_x, nl) = (self.setup.dims.n_x, self.setup.dims.n_lambda);
-        let mut d = vec![1.0; 1 + self.layout.offset];
+        let mut d = vec![1.0; 1 + offset];
         match &self.coords {
             Some(c) => {
                 let w = self.setup.slack(z);
@@ -951,13 +987,35 @@ impl SdpProjection {
     /// workspace only takes the new objective (bit for bit the solve of a fresh one).
     /// With the chordal decomposition the decomposed SDP is solved and its solution completed
     /// (an objective outside the decomposed pattern, which a generic target rules out, is
-    /// solved whole).
+    /// solved whole). With s eliminated the smaller SDP is solved (and retried) and its
+    /// solution completed to one of `sdp`.
     fn solve_fixed(
         &mut self,
         sdp: &SdpProblem,
         z: &[f64],
     ) -> (Option<moment_relax::SdpSolution>, bool) {
         let t0 = Instant::now();
+        if self.eliminated.is_some() {
+            let (mut sol, mut retried) = self.solve_eliminated(z, false);
+            let space = self.small_space();
+            let Some((free, _)) = &self.eliminated else { return (None, false) };
+            let mut used = free;
+            let caps_hold = sol.as_ref().is_some_and(|s| {
+                matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
+                    && free.caps_hold(&self.setup, space, s)
+            });
+            if !caps_hold {
+                (sol, retried) = self.solve_eliminated(z, true);
+                let Some((_, capped)) = &self.eliminated else { return (None, false) };
+                used = capped;
+            }
+            let sol = sol.map(|s| {
+                let mut s = used.complete(&self.setup, self.small_space(), sdp, s);
+                s.solve_time_s = t0.elapsed().as_secs_f64();
+                s
+            });
+            return (sol, retried);
+        }
         let ipm = &self.settings.ipm;
         let sol = match &self.chordal {
             Some(ch) => match ch.objective(&sdp.c_blocks) {
@@ -971,7 +1029,37 @@ impl SdpProjection {
             s.solve_time_s = t0.elapsed().as_secs_f64();
             s
         });
-        self.retry_failed(sdp, z, sol)
+        self.retry_failed(sdp, z, sol, self.layout.offset)
+    }
+
+    /// The SDP with s eliminated, without or with the caps, for z: solved in its cached
+    /// workspace and retried if it fails.
+    fn solve_eliminated(
+        &mut self,
+        z: &[f64],
+        caps: bool,
+    ) -> (Option<moment_relax::SdpSolution>, bool) {
+        fn pick(pair: &(Eliminated, Eliminated), caps: bool) -> &Eliminated {
+            if caps { &pair.1 } else { &pair.0 }
+        }
+        let Some(el) = self.eliminated.as_ref().map(|p| pick(p, caps)) else {
+            return (None, false);
+        };
+        let Ok(c) = self.small_space().lifted_objective(&self.setup, &el.relaxation, z) else {
+            return (None, false);
+        };
+        let cache = if caps { &mut self.ipm_capped } else { &mut self.ipm };
+        let Some(el) = self.eliminated.as_ref().map(|p| pick(p, caps)) else {
+            return (None, false);
+        };
+        let sol =
+            cached_solve(cache, &el.sdp, std::slice::from_ref(&c), &el.sdp, &self.settings.ipm);
+        if sol.as_ref().is_some_and(|s| s.status != SdpStatus::Failed) {
+            return (sol, false);
+        }
+        let mut small = el.sdp.clone();
+        small.c_blocks[0] = c;
+        self.retry_failed(&small, z, sol, 0)
     }
 
     /// Projects `target` (only its (x, λ, u) part is read) and returns the full report. A

@@ -236,6 +236,34 @@ pub(crate) fn miqp_pop(setup: &ProjectionSetup, space: Space<'_>, z: &[f64]) -> 
     pop
 }
 
+/// Proposition 2 with s projected out (the `sdp_elim` module): on the space's variables
+/// (offset 0, no s), the rows wᵢ ≥ 0 (i = 1..n_λ), λᵢ ≥ 0, then, with `caps`,
+/// M − λᵢ − wᵢ ≥ 0: the condition for an sᵢ ∈ [0, 1] with Msᵢ ≥ wᵢ and M(1 − sᵢ) ≥ λᵢ to
+/// exist.
+pub(crate) fn miqp_eliminated_pop(
+    setup: &ProjectionSetup,
+    space: Space<'_>,
+    z: &[f64],
+    caps: bool,
+) -> Pop {
+    let nl = setup.dims.n_lambda;
+    let m = setup.big_m;
+    let mut pop = Pop::new(space.n(), space.objective(setup, z));
+    for i in 0..nl {
+        pop = pop.inequality(space.w(setup, i).to_polynomial());
+    }
+    for i in 0..nl {
+        pop = pop.inequality(space.lambda(i).to_polynomial());
+    }
+    if caps {
+        for i in 0..nl {
+            let sum = space.lambda(i).to_polynomial() + space.w(setup, i).to_polynomial();
+            pop = pop.inequality(Polynomial::constant(m) - sum);
+        }
+    }
+    pop
+}
+
 /// Which additions `sdp-tight` makes to the rows w ≥ 0, λ ≥ 0 (see
 /// [`super::TightOptions`]), with the trust box already computed.
 pub(crate) struct TightParts<'a> {
