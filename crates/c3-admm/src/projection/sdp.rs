@@ -217,9 +217,10 @@ pub const DEFAULT_OPTIMALITY_ETA: f64 = 1e-6;
 #[serde(default)]
 pub struct SdpSettings {
     /// The native interior-point method. Default [`IpmSettings::default`] with
-    /// `scale = false`: with the row scaling on, the big-M rows of `sdp-miqp` (M = 1000)
-    /// make the method diverge on most public pivoting instances, and every kind is more
-    /// accurate without it (`docs/sdp-projections.md`). A file's `ipm` section starts from
+    /// `scale = false`: with the row scaling on, the big-M rows of Proposition 2 (M = 1000)
+    /// make the method diverge on most public pivoting instances when `sdp-miqp` solves it
+    /// as such ([`Self::eliminate_s`] off), and the other kinds are more accurate without it
+    /// (`docs/sdp-projections.md`). A file's `ipm` section starts from
     /// this default too: a missing `scale` reads as false.
     #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
