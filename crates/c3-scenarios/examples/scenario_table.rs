@@ -1,5 +1,6 @@
 //! Regenerates the success table of `docs/scenarios.md`: every scenario × every projection
-//! method of `c3-admm`, pivoting over 10 noise seeds with both friction settings.
+//! method of `c3-admm`, pivoting over 10 noise seeds with both friction settings and, at the
+//! report's friction, with the reference code's `D[3][4]` entry corrected.
 //!
 //! `cargo run -p c3-scenarios --release --example scenario_table -- [SEEDS] [--write docs/scenarios.md] [--pivoting-skip METHODS] [--seeds-for METHOD=K,...]`
 //!
@@ -13,17 +14,30 @@
 
 use c3_admm::{DeltaCarry, ProjectionMethod};
 use c3_scenarios::config::{ModelParams, ScenarioConfig, ScenarioKind};
-use c3_scenarios::{C3Planner, PivotingParams, RunSummary, parse_method, run, summarize};
+use c3_scenarios::{C3Planner, D34Entry, PivotingParams, RunSummary, parse_method, run, summarize};
 use rayon::prelude::*;
 
 const BEGIN: &str = "<!-- scenario-table:begin -->";
 const END: &str = "<!-- scenario-table:end -->";
 
 fn run_one(cfg: &ScenarioConfig, method: ProjectionMethod) -> Result<RunSummary, String> {
+    run_stopping(cfg, method).map(|(s, _)| s)
+}
+
+/// A run and whether it stopped at `run.stop_above` (diverged).
+fn run_stopping(
+    cfg: &ScenarioConfig,
+    method: ProjectionMethod,
+) -> Result<(RunSummary, bool), String> {
     let mut planner = C3Planner::new(cfg, method).map_err(|e| e.to_string())?;
     let res = run(cfg, &mut planner).map_err(|e| e.to_string())?;
-    Ok(summarize(&res))
+    Ok((summarize(&res), res.stopped_at_step.is_some()))
 }
+
+/// Pivoting runs stop at the first state with some |x_i| above this, as `cargo xtask
+/// reproduce` does: such a run has diverged and fails, and simulating it on only costs time
+/// (its projections see data of size 10¹⁰ and more).
+const STOP_ABOVE: f64 = 1e3;
 
 fn fmt(v: f64) -> String {
     if v.is_finite() && v.abs() < 1e3 { format!("{v:+.3}") } else { "diverged".into() }
@@ -51,8 +65,8 @@ fn pivoting_rows(
             " (fewer for the rows whose success column says so)"
         }
     ));
-    out.push_str("| method | success | mean (y − √2) per run: min / median / max | mean \\|θ − π/4\\|: median / max | max \\|x\\| over the last 1 s: median | median solve time (ms) | failed solves |\n");
-    out.push_str("|---|---|---|---|---|---|---|\n");
+    out.push_str("| method | success | diverged | mean (y − √2) per run: min / median / max | mean \\|θ − π/4\\|: median / max | max \\|x\\| over the last 1 s: median | median solve time (ms) | failed solves |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|\n");
     // Every method with the scenario's δ policy (carried between re-plans, as the ICRA
     // loop), then MIQP with δ reset at every solve (the C++ policy) for comparison.
     let rows = ProjectionMethod::ALL.iter().map(|&m| (m, m.name().to_string(), false)).chain(
@@ -60,44 +74,49 @@ fn pivoting_rows(
     );
     for (method, name, reset) in rows {
         if skip.contains(&method) {
-            out.push_str(&format!("| {name} | not run (`--pivoting-skip`) | | | | | |\n"));
+            out.push_str(&format!("| {name} | not run (`--pivoting-skip`) | | | | | | |\n"));
             continue;
         }
         let seeds = seeds_for.iter().find(|(m, _)| *m == method && !reset).map_or(seeds, |p| p.1);
         let t0 = std::time::Instant::now();
-        let runs: Vec<Result<RunSummary, String>> = (0..seeds)
+        let runs: Vec<Result<(RunSummary, bool), String>> = (0..seeds)
             .into_par_iter()
             .map(|seed| {
                 let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
                 cfg.model = ModelParams::Pivoting(params);
                 cfg.run.seed = seed;
+                cfg.run.stop_above = Some(STOP_ABOVE);
                 if reset {
                     cfg.admm.delta_carry = DeltaCarry::Reset;
                     cfg.run.delta_reset_every = 0;
                 }
-                run_one(&cfg, method)
+                run_stopping(&cfg, method)
             })
             .collect();
         eprintln!(
             "pivoting {label}: {name} over {seeds} seeds in {:.0} s",
             t0.elapsed().as_secs_f64()
         );
-        let ok: Vec<&RunSummary> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
-        let wins = ok.iter().filter(|s| s.success).count();
+        let done: Vec<&(RunSummary, bool)> = runs.iter().filter_map(|r| r.as_ref().ok()).collect();
+        let wins = done.iter().filter(|(s, _)| s.success).count();
+        let diverged = done.iter().filter(|(_, stopped)| *stopped).count();
+        // The quality figures are over the runs that did not diverge.
+        let ok: Vec<&RunSummary> =
+            done.iter().filter(|(_, stopped)| !stopped).map(|(s, _)| s).collect();
         let mut dy: Vec<f64> = ok.iter().map(|s| s.errors.mean[2]).collect();
         let mut dth: Vec<f64> = ok.iter().map(|s| s.errors.mean_abs[4]).collect();
         let mut dx: Vec<f64> = ok.iter().map(|s| s.errors.max_abs[0]).collect();
         let mut times: Vec<f64> =
             ok.iter().filter_map(|s| s.solve_time_s.map(|t| t.median * 1e3)).collect();
-        let fails: usize = ok.iter().map(|s| s.solver_failures).sum();
+        let fails: usize = done.iter().map(|(s, _)| s.solver_failures).sum();
         let (dy_min, dy_max) = (
             dy.iter().copied().fold(f64::INFINITY, f64::min),
             dy.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         );
         let th_max = dth.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let errors = runs.len() - ok.len();
+        let errors = runs.len() - done.len();
         out.push_str(&format!(
-            "| {} | {wins}/{seeds}{} | {} / {} / {} | {} / {} | {} | {:.2} | {fails} |\n",
+            "| {} | {wins}/{seeds}{} | {diverged} | {} / {} / {} | {} / {} | {} | {:.2} | {fails} |\n",
             name,
             if errors > 0 { format!(" ({errors} errors)") } else { String::new() },
             fmt(dy_min),
@@ -187,6 +206,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     pivoting_rows(
         "the report's friction (μ1 = μ2 = 0.1, μ3 = 1; the default)",
         PivotingParams::default(),
+        seeds,
+        &skip,
+        &seeds_for,
+        &mut table,
+    );
+    pivoting_rows(
+        "the report's friction with the corrected `D[3][4]` (`d34 = \"corrected\"`)",
+        PivotingParams { d34: D34Entry::Corrected, ..PivotingParams::default() },
         seeds,
         &skip,
         &seeds_for,

@@ -35,6 +35,10 @@ pub const PLANT_DT: f64 = 1e-3;
 /// `Δ²·sin θ` in this one velocity entry, which is almost certainly a typo for `Δ·sin θ`: with
 /// it the tangential force of finger 2 changes `y` by `Δ²` but `ẏ` by `Δ²` too, instead of by
 /// `Δ`. It is kept by default so that the model equals the reference matrices entry for entry.
+///
+/// It matters in closed loop: at the report's friction (μ3 = 1) C3 with the exact MIQP
+/// projection meets the pivoting criterion on 14 of 20 noise seeds with the reference entry
+/// and on 20 of 20 with [`D34Entry::Corrected`] (`docs/scenarios.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum D34Entry {

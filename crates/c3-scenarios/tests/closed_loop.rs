@@ -2,7 +2,7 @@
 
 use c3_admm::ProjectionMethod;
 use c3_scenarios::config::{ModelParams, ScenarioConfig, ScenarioKind};
-use c3_scenarios::{C3Planner, CartpoleReference, PivotingParams, run, summarize};
+use c3_scenarios::{C3Planner, CartpoleReference, D34Entry, PivotingParams, run, summarize};
 
 fn pivoting_reference_code() -> ScenarioConfig {
     let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
@@ -37,6 +37,24 @@ fn pivoting_with_miqp_reaches_the_goal_on_every_seed() {
         // The exact projection proves its optimum: η is a round-off-level gap.
         let eta = s.eta.expect("the B&B reports lower bounds");
         assert!(eta.max < 1e-6, "η max {}", eta.max);
+    }
+}
+
+#[test]
+fn pivoting_with_miqp_at_the_reports_friction_reaches_the_goal_with_the_corrected_d34() {
+    // μ3 = 1 (the default) with D[3][4] = Δ·sin θ: every seed of 0..20 meets the criterion
+    // (with the reference code's Δ² entry 14 of 20 do; docs/scenarios.md), here four.
+    for seed in [0, 3, 5, 9] {
+        let mut cfg = ScenarioConfig::default_for(ScenarioKind::Pivoting);
+        cfg.model = ModelParams::Pivoting(PivotingParams {
+            d34: D34Entry::Corrected,
+            ..PivotingParams::default()
+        });
+        cfg.run.seed = seed;
+        let mut planner = C3Planner::new(&cfg, ProjectionMethod::Miqp).unwrap();
+        let s = summarize(&run(&cfg, &mut planner).unwrap());
+        assert!(s.success, "seed {seed}: {:?}", s.checks);
+        assert_eq!(s.solver_failures, 0);
     }
 }
 
