@@ -4,7 +4,9 @@
 //! and of clarabel on the same SDPs when built with the `clarabel` feature. Iteration counts
 //! and the objectives are printed before each group.
 //!
-//! The Proposition 2 group also times the native method behind the chordal decomposition
+//! Each group also times the native method with its range reduction off (`native-whole`,
+//! `IpmSettings::reduce_range = false`: the rows see only 17 of the 25 directions of [1, δ]),
+//! and the Proposition 2 group the native method behind the chordal decomposition
 //! (`ChordalSolver`), which splits its side-35 block into [1, δ] and small [1, s] blocks.
 //!
 //! `cargo bench -p c3-benches --bench relax` (native only)
@@ -15,7 +17,8 @@ use c3_admm::ProjectionProblemData;
 use c3_benches::{PIVOT_PROJECTIONS, load_projections};
 use criterion::{Criterion, criterion_group, criterion_main};
 use moment_relax::{
-    AffineForm, ChordalSolver, NativeIpm, Polynomial, Pop, Relaxation, SdpProblem, SdpSolver,
+    AffineForm, ChordalSolver, IpmSettings, NativeIpm, Polynomial, Pop, Relaxation, SdpProblem,
+    SdpSolver,
 };
 use std::hint::black_box;
 
@@ -134,6 +137,16 @@ fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: boo
         b.iter(|| {
             k = (k + 1) % sdps.len();
             black_box(native.solve(black_box(&sdps[k])).expect("solve"))
+        })
+    });
+    // The same solver without its range reduction, the baseline of the same run.
+    let mut whole = NativeIpm::new(IpmSettings { reduce_range: false, ..IpmSettings::default() });
+    report(&format!("{label} native-whole"), &mut whole, sdps);
+    let mut k = 0;
+    g.bench_function("native-whole", |b| {
+        b.iter(|| {
+            k = (k + 1) % sdps.len();
+            black_box(whole.solve(black_box(&sdps[k])).expect("solve"))
         })
     });
     if chordal {

@@ -10,6 +10,7 @@ mod moment;
 mod monomial;
 mod polynomial;
 mod pop;
+mod presolve;
 mod relax;
 mod sdp;
 mod solver;
@@ -26,6 +27,7 @@ pub use moment::{FlatExtension, MomentMatrix};
 pub use monomial::Monomial;
 pub use polynomial::{Polynomial, Term};
 pub use pop::Pop;
+pub use presolve::RangeReduction;
 pub use relax::{
     AffineForm, BlockKind, ConstraintOrigin, InequalitySource, RelaxOptions, Relaxation,
 };

@@ -94,8 +94,14 @@ impl SymMatrix {
         for t in &self.low_rank {
             let w = 0.5 * alpha * t.weight;
             for j in 0..self.dim {
-                for i in 0..self.dim {
-                    m[(i, j)] += w * (t.a[i] * t.b[j] + t.b[i] * t.a[j]);
+                let (aj, bj) = (t.a[j], t.b[j]);
+                // A column where both factors vanish gets nothing (rows are mostly sparse).
+                if aj == 0.0 && bj == 0.0 {
+                    continue;
+                }
+                let col = &mut m.col_as_slice_mut(j)[..self.dim];
+                for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
+                    *c += w * (ai * bj + bi * aj);
                 }
             }
         }

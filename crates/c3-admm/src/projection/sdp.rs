@@ -220,8 +220,10 @@ pub struct SdpSettings {
     /// `scale = false`: with the row scaling on, the big-M rows of Proposition 2 (M = 1000)
     /// make the method diverge on most public pivoting instances when `sdp-miqp` solves it
     /// as such ([`Self::eliminate_s`] off), and the other kinds are more accurate without it
-    /// (`docs/sdp-projections.md`). A file's `ipm` section starts from
-    /// this default too: a missing `scale` reads as false.
+    /// (`docs/sdp-projections.md`); and `reduce_range = false`: `sdp-lcp` and `sdp-miqp` are
+    /// already solved in their complementarity coordinates ([`Self::reduce`]) and `sdp-tight`
+    /// measured slower in reduced coordinates. A file's `ipm` section starts from this
+    /// default too: a missing `scale` or `reduce_range` reads as false.
     #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
     /// Eigenvalues above `rank_tol · λ₁` count toward the rank. Default
@@ -275,11 +277,16 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
     #[derive(Deserialize)]
     struct Section {
         scale: Option<bool>,
+        reduce_range: Option<bool>,
         #[serde(flatten)]
         rest: IpmSettings,
     }
     let s = Section::deserialize(d)?;
-    Ok(IpmSettings { scale: s.scale.unwrap_or(false), ..s.rest })
+    Ok(IpmSettings {
+        scale: s.scale.unwrap_or(false),
+        reduce_range: s.reduce_range.unwrap_or(false),
+        ..s.rest
+    })
 }
 
 /// The former name of [`SdpSettings`].
@@ -288,7 +295,7 @@ pub type SdpProjectionSettings = SdpSettings;
 impl Default for SdpSettings {
     fn default() -> Self {
         Self {
-            ipm: IpmSettings { scale: false, ..IpmSettings::default() },
+            ipm: IpmSettings { scale: false, reduce_range: false, ..IpmSettings::default() },
             rank_tol: DEFAULT_RANK_TOL,
             feas_tol: DEFAULT_SDP_FEAS_TOL,
             max_flips: DEFAULT_MAX_FLIPS,
@@ -989,33 +996,54 @@ impl SdpProjection {
     /// With the chordal decomposition the decomposed SDP is solved and its solution completed
     /// (an objective outside the decomposed pattern, which a generic target rules out, is
     /// solved whole). With s eliminated the smaller SDP is solved (and retried) and its
-    /// solution completed to one of `sdp`.
+    /// solution completed to one of `sdp`. Returns the solution, whether a retry produced
+    /// it, and the number of SDPs solved (retries included).
     fn solve_fixed(
         &mut self,
         sdp: &SdpProblem,
         z: &[f64],
-    ) -> (Option<moment_relax::SdpSolution>, bool) {
+    ) -> (Option<moment_relax::SdpSolution>, bool, usize) {
         let t0 = Instant::now();
         if self.eliminated.is_some() {
-            let (mut sol, mut retried) = self.solve_eliminated(z, false);
+            let (free_sol, free_retried) = self.solve_eliminated(z, false);
             let space = self.small_space();
-            let Some((free, _)) = &self.eliminated else { return (None, false) };
-            let mut used = free;
-            let caps_hold = sol.as_ref().is_some_and(|s| {
+            let Some((free, _)) = &self.eliminated else { return (None, false, 0) };
+            let caps_hold = free_sol.as_ref().is_some_and(|s| {
                 matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
                     && free.caps_hold(&self.setup, space, s)
             });
-            if !caps_hold {
-                (sol, retried) = self.solve_eliminated(z, true);
-                let Some((_, capped)) = &self.eliminated else { return (None, false) };
-                used = capped;
-            }
+            let mut solves = 1 + usize::from(free_retried);
+            let (sol, retried, used) = if caps_hold {
+                (free_sol, free_retried, free)
+            } else {
+                let (sol, retried) = self.solve_eliminated(z, true);
+                let Some((free, capped)) = &self.eliminated else { return (None, false, 0) };
+                solves += 1 + usize::from(retried);
+                let free_iterations = free_sol.as_ref().map_or(0, |s| s.iterations);
+                match sol {
+                    // Iterations are counted over every solve of the projection.
+                    Some(mut s) => {
+                        s.iterations += free_iterations;
+                        let s = capped.complete(&self.setup, self.small_space(), sdp, s);
+                        return (Some(s), free_retried || retried, solves);
+                    }
+                    // No capped solution at all: the capless multipliers still certify a
+                    // bound (the caps' multipliers are 0), but its point is not feasible.
+                    None => {
+                        let s = free_sol.map(|mut s| {
+                            s.status = SdpStatus::Failed;
+                            free.complete(&self.setup, self.small_space(), sdp, s)
+                        });
+                        return (s, free_retried, solves);
+                    }
+                }
+            };
             let sol = sol.map(|s| {
                 let mut s = used.complete(&self.setup, self.small_space(), sdp, s);
                 s.solve_time_s = t0.elapsed().as_secs_f64();
                 s
             });
-            return (sol, retried);
+            return (sol, retried, solves);
         }
         let ipm = &self.settings.ipm;
         let sol = match &self.chordal {
@@ -1030,7 +1058,8 @@ impl SdpProjection {
             s.solve_time_s = t0.elapsed().as_secs_f64();
             s
         });
-        self.retry_failed(sdp, z, sol, self.layout.offset)
+        let (sol, retried) = self.retry_failed(sdp, z, sol, self.layout.offset);
+        (sol, retried, 1 + usize::from(retried))
     }
 
     /// The SDP with s eliminated, without or with the caps, for z: solved in its cached
@@ -1138,13 +1167,14 @@ impl SdpProjection {
                     (sdp1, sol1)
                 })
             };
-            let (mut sol, retried) = if self.base.is_some() {
+            let (mut sol, retried, solves) = if self.base.is_some() {
                 self.solve_fixed(&sdp, &z)
             } else {
-                self.solve_sdp(&sdp, &z)
+                let (sol, retried) = self.solve_sdp(&sdp, &z);
+                (sol, retried, 1 + usize::from(retried))
             };
             rep.ipm_retried = retried;
-            rep.sdp_solves = 1 + usize::from(retried) + usize::from(order1.is_some());
+            rep.sdp_solves = solves + usize::from(order1.is_some());
             if sol.as_ref().is_none_or(|s| s.status == SdpStatus::Failed)
                 && let Some((sdp1, sol1)) = order1.as_ref()
                 && sol1.as_ref().is_some_and(|s| s.status != SdpStatus::Failed)

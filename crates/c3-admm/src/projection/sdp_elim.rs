@@ -29,7 +29,9 @@
 //! are that SDP's.
 
 use faer::Mat;
-use moment_relax::{ConstraintOrigin, InequalitySource, Relaxation, SdpProblem, SdpSolution};
+use moment_relax::{
+    ConstraintOrigin, InequalitySource, Relaxation, SdpProblem, SdpSolution, SdpStatus,
+};
 
 use super::ProjectionSetup;
 use super::relax::{self, Space};
@@ -134,7 +136,15 @@ impl Eliminated {
         let nl = self.n_lambda;
         let m = setup.big_m;
         let (Some(x), Some(moments)) = (small.x_blocks.first(), first_moments(&small)) else {
-            return small;
+            // No moment block to complete: keep the multipliers (they still bound), fail.
+            let y = self.y_map.iter().map(|k| k.map_or(0.0, |k| small.y[k])).collect();
+            return SdpSolution {
+                status: SdpStatus::Failed,
+                x_blocks: Vec::new(),
+                s_blocks: Vec::new(),
+                y,
+                ..small
+            };
         };
         let n = x.nrows();
         let x00 = x[(0, 0)];
@@ -202,7 +212,7 @@ mod tests {
     use crate::projection::sdp::relax::Layout;
     use faer::Side;
     use lcs_model::Dims;
-    use moment_relax::{NativeIpm, SdpSolver, SdpStatus};
+    use moment_relax::{NativeIpm, SdpSolver};
 
     /// A small projection with a big-M of 3, low enough for some caps to bind.
     fn setup() -> ProjectionSetup {

@@ -43,6 +43,11 @@ pub struct IpmSettings {
     pub step_fraction: f64,
     /// Scale rows to unit norm and the objective to norm ≤ 1 before solving. Default true.
     pub scale: bool,
+    /// In [`NativeIpm`]'s solve, replace each PSD block whose constraints see only a subspace
+    /// (with an objective positive definite on its complement) by the smaller block of
+    /// [`crate::RangeReduction`], an exact reformulation whose solution is mapped back.
+    /// [`IpmWorkspace`] ignores it. Default true.
+    pub reduce_range: bool,
 }
 
 impl Default for IpmSettings {
@@ -54,6 +59,7 @@ impl Default for IpmSettings {
             tol_infeas: 1e-8,
             step_fraction: 0.98,
             scale: true,
+            reduce_range: true,
         }
     }
 }
@@ -112,8 +118,19 @@ impl NativeIpm {
 impl SdpSolver for NativeIpm {
     fn solve(&mut self, problem: &SdpProblem) -> Result<SdpSolution, RelaxError> {
         let t0 = Instant::now();
-        let mut ws = IpmWorkspace::new(problem, &self.settings)?;
-        let mut sol = ws.solve();
+        let reduction = if self.settings.reduce_range {
+            problem.validate()?;
+            crate::RangeReduction::new(problem)
+        } else {
+            None
+        };
+        let mut sol = match &reduction {
+            Some(r) => {
+                let mut ws = IpmWorkspace::new(r.problem(), &self.settings)?;
+                r.recover(problem, ws.solve())
+            }
+            None => IpmWorkspace::new(problem, &self.settings)?.solve(),
+        };
         sol.solve_time_s = t0.elapsed().as_secs_f64();
         Ok(sol)
     }
