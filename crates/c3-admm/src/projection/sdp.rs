@@ -221,8 +221,9 @@ pub struct SdpSettings {
     /// make the method diverge on most public pivoting instances when `sdp-miqp` solves it
     /// as such ([`Self::eliminate_s`] off), and the other kinds are more accurate without it
     /// (`docs/sdp-projections.md`); and `reduce_range = false`: `sdp-lcp` and `sdp-miqp` are
-    /// already solved in their complementarity coordinates ([`Self::reduce`]) and `sdp-tight`
-    /// measured slower in reduced coordinates. A file's `ipm` section starts from this
+    /// already solved in their complementarity coordinates ([`Self::reduce`]), and `sdp-tight`
+    /// with it took 6.1 instead of 4.9 ms per public pivoting projection (24.0 instead of
+    /// 26.0 iterations, but the reduction of its ~150 rows costs more than it saves). A file's `ipm` section starts from this
     /// default too: a missing `scale` or `reduce_range` reads as false.
     #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
