@@ -128,50 +128,39 @@ fn report(name: &str, solver: &mut dyn SdpSolver, sdps: &[SdpProblem]) {
     );
 }
 
-fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: bool) {
-    let mut native = NativeIpm::default();
-    report(&format!("{label} native"), &mut native, sdps);
-    let mut g = c.benchmark_group(format!("relax_order1_{label}"));
+/// Reports `solver` on `sdps`, then times it cycling through them.
+fn bench_solver(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    label: &str,
+    name: &str,
+    solver: &mut dyn SdpSolver,
+    sdps: &[SdpProblem],
+) {
+    report(&format!("{label} {name}"), solver, sdps);
     let mut k = 0;
-    g.bench_function("native", |b| {
+    g.bench_function(name, |b| {
         b.iter(|| {
             k = (k + 1) % sdps.len();
-            black_box(native.solve(black_box(&sdps[k])).expect("solve"))
+            black_box(solver.solve(black_box(&sdps[k])).expect("solve"))
         })
     });
+}
+
+fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: bool) {
+    let mut g = c.benchmark_group(format!("relax_order1_{label}"));
+    bench_solver(&mut g, label, "native", &mut NativeIpm::default(), sdps);
     // The same solver without its range reduction, the baseline of the same run.
     let mut whole = NativeIpm::new(IpmSettings { reduce_range: false, ..IpmSettings::default() });
-    report(&format!("{label} native-whole"), &mut whole, sdps);
-    let mut k = 0;
-    g.bench_function("native-whole", |b| {
-        b.iter(|| {
-            k = (k + 1) % sdps.len();
-            black_box(whole.solve(black_box(&sdps[k])).expect("solve"))
-        })
-    });
+    bench_solver(&mut g, label, "native-whole", &mut whole, sdps);
     if chordal {
         let mut ch = ChordalSolver { inner: NativeIpm::default(), options: Default::default() };
-        report(&format!("{label} native-chordal"), &mut ch, sdps);
-        let mut k = 0;
-        g.bench_function("native-chordal", |b| {
-            b.iter(|| {
-                k = (k + 1) % sdps.len();
-                black_box(ch.solve(black_box(&sdps[k])).expect("solve"))
-            })
-        });
+        bench_solver(&mut g, label, "native-chordal", &mut ch, sdps);
     }
     #[cfg(feature = "clarabel")]
     {
-        let mut cl = moment_relax::ClarabelBackend::default();
-        report(&format!("{label} clarabel"), &mut cl, sdps);
-        let mut k = 0;
         g.sample_size(10);
-        g.bench_function("clarabel", |b| {
-            b.iter(|| {
-                k = (k + 1) % sdps.len();
-                black_box(cl.solve(black_box(&sdps[k])).expect("solve"))
-            })
-        });
+        let mut cl = moment_relax::ClarabelBackend::default();
+        bench_solver(&mut g, label, "clarabel", &mut cl, sdps);
     }
     g.finish();
 }
