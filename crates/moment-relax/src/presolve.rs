@@ -54,8 +54,10 @@ pub struct RangeReduction {
 impl RangeReduction {
     /// The reduction of `problem`, or `None` when no block reduces (every block's constraints
     /// span it, the range is unclear to rounding, or C is not positive definite on the
-    /// complement).
+    /// complement) and when `problem` fails [`SdpProblem::validate`] (a solver reports that
+    /// error).
     pub fn new(problem: &SdpProblem) -> Option<Self> {
+        problem.validate().ok()?;
         let mut reduced = problem.clone();
         let mut blocks = Vec::with_capacity(problem.blocks.len());
         let mut any = false;
@@ -94,13 +96,22 @@ impl RangeReduction {
     /// Maps a solution of [`Self::problem`] to one of `original` (the problem this was built
     /// from): X_b = T̂ X̃_b T̂ᵀ, y unchanged, S_b = C_b − Σ yᵢ A_{i,b} (for a dual ray,
     /// −𝒜ᵀy mapped by T), and the objectives and residuals evaluated on `original`.
+    /// A solution or an `original` of other shapes is returned unchanged.
     pub fn recover(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+        if original.blocks.len() != self.blocks.len()
+            || original.constraints.len() != self.reduced.constraints.len()
+        {
+            return sol;
+        }
         for (b, red) in self.blocks.iter().enumerate() {
             let (Some(red), Some(x), Some(s)) = (red, sol.x_blocks.get(b), sol.s_blocks.get(b))
             else {
                 continue;
             };
-            if x.nrows() != red.lift.ncols() || s.nrows() != red.lift.ncols() {
+            if x.nrows() != red.lift.ncols()
+                || s.nrows() != red.lift.ncols()
+                || original.blocks[b] != red.lift.nrows()
+            {
                 continue;
             }
             let x_full = congruence(&red.lift, x);

@@ -207,3 +207,15 @@ fn dense_row_directions_are_reduced_exactly() {
     assert_eq!(red.reduced_blocks(), vec![(0, 7, 3)]);
     agree(relax.sdp(), "dense").unwrap_or_else(|e| panic!("{e}"));
 }
+
+#[test]
+fn malformed_problems_are_not_reduced_and_solvers_report_them() {
+    let q = Mat::<f64>::identity(4, 4);
+    let pop = qp_pop(4, &q, &[0.5, -0.2, 0.1, 0.3], &[0], &[]);
+    let mut sdp = Relaxation::new(&pop, 1).unwrap().sdp().clone();
+    assert!(RangeReduction::new(&sdp).is_some());
+    // A row matrix of the wrong side: no reduction, and the solve is an error, not a panic.
+    sdp.constraints[1].a_blocks[0] = moment_relax::SymMatrix::zeros(3);
+    assert!(RangeReduction::new(&sdp).is_none());
+    assert!(NativeIpm::default().solve(&sdp).is_err());
+}
