@@ -31,7 +31,11 @@ const RANGE_IN: f64 = 1e-10;
 const RANGE_OUT: f64 = 1e-13;
 /// A unit vector eⱼ counts as lying in R when its squared distance to R is below this.
 const UNIT_IN: f64 = 1e-12;
-/// C_NN must be positive definite: its smallest Cholesky pivot² above this fraction of ‖C‖_max.
+/// Every row must lie in the R found, checked directly: ‖AᵢN‖_F ≤ this · ‖Aᵢ‖_F (the
+/// eigenvalue thresholds above are on squared quantities and alone would let a row part of
+/// relative size ~1e-7 be dropped).
+const ROW_OUT: f64 = 1e-12;
+/// C_NN must be positive definite: its smallest eigenvalue above this fraction of ‖C‖_max.
 const DEFINITE: f64 = 1e-10;
 
 /// What one reduced block keeps for the recovery.
@@ -39,8 +43,11 @@ const DEFINITE: f64 = 1e-10;
 struct BlockReduction {
     /// T̂ = T + N K (n × k): X = T̂ X̃ T̂ᵀ.
     lift: Mat<f64>,
-    /// T (n × k), for the dual rays: 𝒜ᵀy = T (𝒜̃ᵀy) Tᵀ.
+    /// T (n × k): the dual slack's reduced residual and, for a dual ray, the slack itself
+    /// are mapped by it.
     basis: Mat<f64>,
+    /// S = C_TT + C_TN K, dense (k × k).
+    cost: Mat<f64>,
 }
 
 /// An [`SdpProblem`] with every reducible PSD block replaced by its range reduction (module
@@ -94,8 +101,10 @@ impl RangeReduction {
     }
 
     /// Maps a solution of [`Self::problem`] to one of `original` (the problem this was built
-    /// from): X_b = T̂ X̃_b T̂ᵀ, y unchanged, S_b = C_b − Σ yᵢ A_{i,b} (for a dual ray,
-    /// −𝒜ᵀy mapped by T), and the objectives and residuals evaluated on `original`.
+    /// from): X_b = T̂ X̃_b T̂ᵀ, y unchanged, S_b = C_b − Σ yᵢ A_{i,b} − T R̃ Tᵀ with R̃ the
+    /// reduced dual residual S − Σ yᵢ Ãᵢ − S̃ (so S_b's Schur complement on R is S̃ and the dual
+    /// residual is kept; for a dual ray the solver's slack is mapped by T), and the objectives
+    /// and residuals evaluated on `original`.
     /// A solution or an `original` of other shapes is returned unchanged.
     pub fn recover(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
         if original.blocks.len() != self.blocks.len()
@@ -119,12 +128,24 @@ impl RangeReduction {
                 congruence(&red.basis, s)
             } else {
                 let mut z = original.c_blocks[b].to_dense();
-                for (con, &yi) in original.constraints.iter().zip(&sol.y) {
+                let mut residual = red.cost.clone();
+                for ((con, small), &yi) in
+                    original.constraints.iter().zip(&self.reduced.constraints).zip(&sol.y)
+                {
                     if yi != 0.0 {
                         con.a_blocks[b].add_scaled_to(&mut z, -yi);
+                        small.a_blocks[b].add_scaled_to(&mut residual, -yi);
                     }
                 }
-                z
+                let k = residual.nrows();
+                for j in 0..k {
+                    for i in 0..k {
+                        residual[(i, j)] -= s[(i, j)];
+                    }
+                }
+                let lifted = congruence(&red.basis, &residual);
+                let n = z.nrows();
+                Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)])
             };
             sol.x_blocks[b] = x_full;
             sol.s_blocks[b] = s_full;
@@ -189,6 +210,11 @@ fn split_terms(m: &Mat<f64>, nu: usize, drop: f64) -> SymMatrix {
     out
 }
 
+/// ‖v‖₂.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
 /// L M Lᵀ, symmetrized.
 fn congruence(l: &Mat<f64>, m: &Mat<f64>) -> Mat<f64> {
     let full = l * m * l.transpose();
@@ -218,11 +244,19 @@ fn reduce_block(
         }
         dense.fill(0.0);
         a.add_scaled_to(&mut dense, 1.0);
-        let f2: f64 =
-            (0..n).map(|j| dense.col_as_slice(j).iter().map(|v| v * v).sum::<f64>()).sum();
-        if f2 == 0.0 {
+        // Normalized by the largest entry first, so that neither the squares nor f2 overflow
+        // or underflow.
+        let amax = (0..n)
+            .map(|j| dense.col_as_slice(j).iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+            .fold(0.0_f64, f64::max);
+        if amax == 0.0 || !amax.is_finite() {
             continue;
         }
+        for j in 0..n {
+            dense.col_as_slice_mut(j).iter_mut().for_each(|v| *v /= amax);
+        }
+        let f2: f64 =
+            (0..n).map(|j| dense.col_as_slice(j).iter().map(|v| v * v).sum::<f64>()).sum();
         for j in 0..n {
             let col = dense.col_as_slice(j);
             nz.clear();
@@ -312,11 +346,11 @@ fn reduce_block(
     let c_nn = nb.transpose() * &c * &nb;
     let c_nt = nb.transpose() * &c * &t;
     let c_tt = t.transpose() * &c * &t;
-    let llt = c_nn.llt(Side::Lower).ok()?;
-    let l = llt.L();
-    if (0..out).any(|i| l[(i, i)].powi(2) <= DEFINITE * cmax.max(f64::MIN_POSITIVE)) {
+    let c_nn_min = c_nn.self_adjoint_eigen(Side::Lower).ok()?.S()[0];
+    if c_nn_min <= DEFINITE * cmax.max(f64::MIN_POSITIVE) {
         return None;
     }
+    let llt = c_nn.llt(Side::Lower).ok()?;
     let kmat = {
         use faer::linalg::solvers::Solve;
         let mut x = llt.solve(&c_nt);
@@ -332,6 +366,42 @@ fn reduce_block(
     let drop = 1e-15 * cmax;
     let s = SymMatrix::from_dense(&s_full, drop);
     let lift = &t + &nb * &kmat;
+    // Every row must lie in R: ‖AᵢN‖_F small against ‖Aᵢ‖_F, from its entries and terms.
+    let mut an = Mat::<f64>::zeros(n, out);
+    for con in &problem.constraints {
+        let a = &con.a_blocks[b];
+        if a.is_empty() {
+            continue;
+        }
+        an.fill(0.0);
+        let mut a2 = 0.0;
+        for &(i, j, v) in &a.entries {
+            for c in 0..out {
+                an[(i, c)] += v * nb[(j, c)];
+                if i != j {
+                    an[(j, c)] += v * nb[(i, c)];
+                }
+            }
+            a2 += if i == j { v * v } else { 2.0 * v * v };
+        }
+        for term in &a.low_rank {
+            let w = 0.5 * term.weight;
+            for c in 0..out {
+                let col = nb.col_as_slice(c);
+                let na: f64 = col.iter().zip(&term.a).map(|(x, y)| x * y).sum();
+                let nbv: f64 = col.iter().zip(&term.b).map(|(x, y)| x * y).sum();
+                for i in 0..n {
+                    an[(i, c)] += w * (term.a[i] * nbv + term.b[i] * na);
+                }
+            }
+            a2 += (term.weight * norm(&term.a) * norm(&term.b)).powi(2);
+        }
+        let an2: f64 =
+            (0..out).map(|c| an.col_as_slice(c).iter().map(|v| v * v).sum::<f64>()).sum();
+        if an2.sqrt() > ROW_OUT * a2.sqrt() {
+            return None;
+        }
+    }
     // Each row's TᵀAT from its entries and terms: row j of T is a unit vector for the unit
     // coordinates and a row of the dense directions otherwise.
     let t_row = |j: usize| -> Vec<(usize, f64)> {
@@ -383,5 +453,5 @@ fn reduce_block(
             split_terms(&m, units.len(), 1e-14 * amax)
         })
         .collect();
-    Some((BlockReduction { lift, basis: t }, s, rows))
+    Some((BlockReduction { lift, basis: t, cost: s_full }, s, rows))
 }

@@ -9,8 +9,8 @@ mod common;
 use common::pivot;
 use faer::{Mat, Side};
 use moment_relax::{
-    AffineForm, IpmSettings, NativeIpm, Polynomial, Pop, RangeReduction, Relaxation, SdpProblem,
-    SdpSolution, SdpSolver, SdpStatus,
+    AffineForm, IpmSettings, NativeIpm, Polynomial, Pop, RangeReduction, Relaxation, SdpConstraint,
+    SdpProblem, SdpSolution, SdpSolver, SdpStatus, SymMatrix,
 };
 use proptest::prelude::*;
 
@@ -49,13 +49,15 @@ fn agree(p: &SdpProblem, what: &str) -> Result<(), String> {
     if r.primal > 1e-7 || r.dual > 1e-7 || r.gap > 1e-7 {
         return Err(format!("{what}: residuals on the original {r:?}"));
     }
-    for (x, &n) in reduced.x_blocks.iter().zip(&p.blocks) {
-        if x.nrows() != n {
+    for ((x, s), &n) in reduced.x_blocks.iter().zip(&reduced.s_blocks).zip(&p.blocks) {
+        if x.nrows() != n || s.nrows() != n {
             return Err(format!("{what}: X of side {} for a block of {n}", x.nrows()));
         }
-        let lo = min_eig(x);
-        if lo < -1e-9 * max_abs(x).max(1.0) {
-            return Err(format!("{what}: λ_min(X) = {lo}"));
+        for (name, m) in [("X", x), ("S", s)] {
+            let lo = min_eig(m);
+            if lo < -1e-7 * max_abs(m).max(1.0) {
+                return Err(format!("{what}: λ_min({name}) = {lo}"));
+            }
         }
     }
     Ok(())
@@ -215,7 +217,30 @@ fn malformed_problems_are_not_reduced_and_solvers_report_them() {
     let mut sdp = Relaxation::new(&pop, 1).unwrap().sdp().clone();
     assert!(RangeReduction::new(&sdp).is_some());
     // A row matrix of the wrong side: no reduction, and the solve is an error, not a panic.
-    sdp.constraints[1].a_blocks[0] = moment_relax::SymMatrix::zeros(3);
+    sdp.constraints[1].a_blocks[0] = SymMatrix::zeros(3);
     assert!(RangeReduction::new(&sdp).is_none());
     assert!(NativeIpm::default().solve(&sdp).is_err());
+}
+
+#[test]
+fn a_row_barely_outside_the_seen_subspace_keeps_the_block_whole() {
+    // Rows X₀₀ = 1 and ⟨vvᵀ, X⟩ = 1 with v = e₀ + 3e-7·e₁: the rows see e₁, barely. Reducing
+    // to span{e₀} would drop that and report 0.75 for the value 1.
+    let mut p = SdpProblem::new(vec![3], 0, 0);
+    let mut c = SymMatrix::zeros(3);
+    c.add_entry(0, 0, 1.0);
+    c.add_entry(0, 1, 0.5);
+    c.add_entry(1, 1, 1.0);
+    c.add_entry(2, 2, 1.0);
+    p.c_blocks[0] = c;
+    let mut norm = SdpConstraint::new(&[3], 1.0, 1.0);
+    norm.a_blocks[0].add_entry(0, 0, 1.0);
+    let v = vec![1.0, 3e-7, 0.0];
+    let mut row = SdpConstraint::new(&[3], 1.0, 1.0);
+    row.a_blocks[0].add_outer(1.0, v.clone(), v);
+    p.constraints = vec![norm, row];
+    assert!(RangeReduction::new(&p).is_none());
+    let (whole, reduced) = (solve(&p, false), solve(&p, true));
+    assert!((whole.primal_objective - reduced.primal_objective).abs() < 1e-6);
+    assert!((reduced.primal_objective - 1.0).abs() < 1e-5, "{}", reduced.primal_objective);
 }

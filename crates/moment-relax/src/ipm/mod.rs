@@ -127,7 +127,18 @@ impl SdpSolver for NativeIpm {
         let mut sol = match &reduction {
             Some(r) => {
                 let mut ws = IpmWorkspace::new(r.problem(), &self.settings)?;
-                r.recover(problem, ws.solve())
+                let mut sol = r.recover(problem, ws.solve());
+                // The residuals are the original problem's now: an optimum that misses the
+                // tolerances there by more than rounding is reported as such.
+                let (res, s) = (sol.residuals, &self.settings);
+                if sol.status == SdpStatus::Optimal
+                    && (res.primal > 100.0 * s.tol_feas
+                        || res.dual > 100.0 * s.tol_feas
+                        || res.gap > 100.0 * s.tol_gap)
+                {
+                    sol.status = SdpStatus::Inaccurate;
+                }
+                sol
             }
             None => IpmWorkspace::new(problem, &self.settings)?.solve(),
         };
