@@ -223,8 +223,9 @@ pub struct SdpSettings {
     /// (`docs/sdp-projections.md`); and `reduce_range = false`: `sdp-lcp` and `sdp-miqp` are
     /// already solved in their complementarity coordinates ([`Self::reduce`]), and `sdp-tight`
     /// with it took 6.1 instead of 4.9 ms per public pivoting projection (24.0 instead of
-    /// 26.0 iterations, but the reduction of its ~150 rows costs more than it saves). A file's `ipm` section starts from this
-    /// default too: a missing `scale` or `reduce_range` reads as false.
+    /// 26.0 iterations, but the reduction of its ~150 rows costs more than it saves). A
+    /// file's `ipm` section starts from this default too: a missing `scale` or
+    /// `reduce_range` reads as false.
     #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
     /// Eigenvalues above `rank_tol · λ₁` count toward the rank. Default
@@ -266,9 +267,10 @@ pub struct SdpSettings {
     /// coordinates of [`Self::reduce`]) with the rows w ≥ 0, λ ≥ 0 and λᵢ + wᵢ ≤ M has
     /// Proposition 2's optimal value, and each of its solutions completes to one of
     /// Proposition 2's SDP (the `sdp_elim` module has the proof), which is then evaluated,
-    /// certified and rounded as before. On pivoting it solves one block of side 17 with 31
-    /// rows instead of Proposition 2's 27 (blocks 17, 5, 5, 3 with the chordal split) with
-    /// 54. Default true.
+    /// certified and rounded as before. The caps λᵢ + wᵢ ≤ M are added only when the solution
+    /// without them violates one. On pivoting it solves one block of side 17 with 21 rows
+    /// (31 with the caps) instead of Proposition 2's 27 (blocks 17, 5, 5, 3 with the chordal
+    /// split) with 54. Default true.
     pub eliminate_s: bool,
 }
 
@@ -1007,38 +1009,39 @@ impl SdpProjection {
         let t0 = Instant::now();
         if self.eliminated.is_some() {
             let (free_sol, free_retried) = self.solve_eliminated(z, false);
-            let space = self.small_space();
-            let Some((free, _)) = &self.eliminated else { return (None, false, 0) };
-            let caps_hold = free_sol.as_ref().is_some_and(|s| {
-                matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
-                    && free.caps_hold(&self.setup, space, s)
-            });
+            let caps_hold = match (&self.eliminated, &free_sol) {
+                (Some((free, _)), Some(s)) => {
+                    matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
+                        && free.caps_hold(&self.setup, self.small_space(), s)
+                }
+                _ => false,
+            };
             let mut solves = 1 + usize::from(free_retried);
-            let (sol, retried, used) = if caps_hold {
-                (free_sol, free_retried, free)
+            let (sol, retried, with_caps) = if caps_hold {
+                (free_sol, free_retried, false)
             } else {
-                let (sol, retried) = self.solve_eliminated(z, true);
-                let Some((free, capped)) = &self.eliminated else { return (None, false, 0) };
-                solves += 1 + usize::from(retried);
-                let free_iterations = free_sol.as_ref().map_or(0, |s| s.iterations);
-                match sol {
+                let (capped_sol, capped_retried) = self.solve_eliminated(z, true);
+                solves += 1 + usize::from(capped_retried);
+                match capped_sol {
                     // Iterations are counted over every solve of the projection.
                     Some(mut s) => {
-                        s.iterations += free_iterations;
-                        let s = capped.complete(&self.setup, self.small_space(), sdp, s);
-                        return (Some(s), free_retried || retried, solves);
+                        s.iterations += free_sol.as_ref().map_or(0, |f| f.iterations);
+                        (Some(s), free_retried || capped_retried, true)
                     }
                     // No capped solution at all: the capless multipliers still certify a
                     // bound (the caps' multipliers are 0), but its point is not feasible.
-                    None => {
-                        let s = free_sol.map(|mut s| {
+                    None => (
+                        free_sol.map(|mut s| {
                             s.status = SdpStatus::Failed;
-                            free.complete(&self.setup, self.small_space(), sdp, s)
-                        });
-                        return (s, free_retried, solves);
-                    }
+                            s
+                        }),
+                        free_retried,
+                        false,
+                    ),
                 }
             };
+            let Some((free, capped)) = &self.eliminated else { return (None, false, 0) };
+            let used = if with_caps { capped } else { free };
             let sol = sol.map(|s| {
                 let mut s = used.complete(&self.setup, self.small_space(), sdp, s);
                 s.solve_time_s = t0.elapsed().as_secs_f64();
@@ -1070,19 +1073,12 @@ impl SdpProjection {
         z: &[f64],
         caps: bool,
     ) -> (Option<moment_relax::SdpSolution>, bool) {
-        fn pick(pair: &(Eliminated, Eliminated), caps: bool) -> &Eliminated {
-            if caps { &pair.1 } else { &pair.0 }
-        }
-        let Some(el) = self.eliminated.as_ref().map(|p| pick(p, caps)) else {
-            return (None, false);
-        };
+        let Some((free, capped)) = &self.eliminated else { return (None, false) };
+        let el = if caps { capped } else { free };
         let Ok(c) = self.small_space().lifted_objective(&self.setup, &el.relaxation, z) else {
             return (None, false);
         };
         let cache = if caps { &mut self.ipm_capped } else { &mut self.ipm };
-        let Some(el) = self.eliminated.as_ref().map(|p| pick(p, caps)) else {
-            return (None, false);
-        };
         let sol =
             cached_solve(cache, &el.sdp, std::slice::from_ref(&c), &el.sdp, &self.settings.ipm);
         if sol.as_ref().is_some_and(|s| s.status != SdpStatus::Failed) {

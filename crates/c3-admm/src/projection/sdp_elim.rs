@@ -109,6 +109,11 @@ impl Eliminated {
         Some(Self { relaxation, sdp, y_map, n_lambda: nl })
     }
 
+    /// Proposition 2's multipliers from the smaller SDP's `y`.
+    fn map_y(&self, y: &[f64]) -> Vec<f64> {
+        self.y_map.iter().map(|k| k.and_then(|k| y.get(k).copied()).unwrap_or(0.0)).collect()
+    }
+
     /// Whether the first moments of `small` (a solution of this SDP) satisfy every cap
     /// λᵢ + wᵢ ≤ M to [`CAP_TOL`]·M.
     pub(crate) fn caps_hold(
@@ -137,7 +142,7 @@ impl Eliminated {
         let m = setup.big_m;
         let (Some(x), Some(moments)) = (small.x_blocks.first(), first_moments(&small)) else {
             // No moment block to complete: keep the multipliers (they still bound), fail.
-            let y = self.y_map.iter().map(|k| k.map_or(0.0, |k| small.y[k])).collect();
+            let y = self.map_y(&small.y);
             return SdpSolution {
                 status: SdpStatus::Failed,
                 x_blocks: Vec::new(),
@@ -187,12 +192,8 @@ impl Eliminated {
                 }
             }
         }
-        let mut out = SdpSolution {
-            x_blocks: vec![y],
-            s_blocks: vec![s],
-            y: self.y_map.iter().map(|k| k.map_or(0.0, |k| small.y[k])).collect(),
-            ..small
-        };
+        let mut out =
+            SdpSolution { x_blocks: vec![y], s_blocks: vec![s], y: self.map_y(&small.y), ..small };
         out.evaluate(prop2_sdp);
         out
     }

@@ -118,12 +118,10 @@ impl NativeIpm {
 impl SdpSolver for NativeIpm {
     fn solve(&mut self, problem: &SdpProblem) -> Result<SdpSolution, RelaxError> {
         let t0 = Instant::now();
-        let reduction = if self.settings.reduce_range {
-            problem.validate()?;
-            crate::RangeReduction::new(problem)
-        } else {
-            None
-        };
+        // A malformed problem is not reduced (`RangeReduction::new` validates it), and the
+        // workspace below reports its error.
+        let reduction =
+            if self.settings.reduce_range { crate::RangeReduction::new(problem) } else { None };
         let mut sol = match &reduction {
             Some(r) => {
                 let mut ws = IpmWorkspace::new(r.problem(), &self.settings)?;
