@@ -6,6 +6,7 @@ mod chordal;
 mod clarabel_backend;
 mod error;
 mod ipm;
+mod leaf;
 mod moment;
 mod monomial;
 mod polynomial;
@@ -23,6 +24,7 @@ pub use chordal::{Chordal, ChordalOptions, ChordalSolver, DEFAULT_BLOCK_OVERHEAD
 pub use clarabel_backend::{ClarabelBackend, smat, svec, svec_index};
 pub use error::RelaxError;
 pub use ipm::{IpmSettings, IpmWorkspace, IterationInfo, NativeIpm};
+pub use leaf::LeafElimination;
 pub use moment::{FlatExtension, MomentMatrix};
 pub use monomial::Monomial;
 pub use polynomial::{Polynomial, Term};

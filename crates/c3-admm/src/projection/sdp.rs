@@ -281,6 +281,9 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
     struct Section {
         scale: Option<bool>,
         reduce_range: Option<bool>,
+        retry_scaled: Option<bool>,
+        scale_objective: Option<bool>,
+        eliminate_leaves: Option<bool>,
         #[serde(flatten)]
         rest: IpmSettings,
     }
@@ -288,6 +291,9 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
     Ok(IpmSettings {
         scale: s.scale.unwrap_or(false),
         reduce_range: s.reduce_range.unwrap_or(false),
+        retry_scaled: s.retry_scaled.unwrap_or(false),
+        scale_objective: s.scale_objective.unwrap_or(true),
+        eliminate_leaves: s.eliminate_leaves.unwrap_or(false),
         ..s.rest
     })
 }
@@ -298,7 +304,15 @@ pub type SdpProjectionSettings = SdpSettings;
 impl Default for SdpSettings {
     fn default() -> Self {
         Self {
-            ipm: IpmSettings { scale: false, reduce_range: false, ..IpmSettings::default() },
+            // retry_failed below retries with more than the other scaling.
+            ipm: IpmSettings {
+                scale: false,
+                reduce_range: false,
+                retry_scaled: false,
+                scale_objective: true,
+                eliminate_leaves: false,
+                ..IpmSettings::default()
+            },
             rank_tol: DEFAULT_RANK_TOL,
             feas_tol: DEFAULT_SDP_FEAS_TOL,
             max_flips: DEFAULT_MAX_FLIPS,

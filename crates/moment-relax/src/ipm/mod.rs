@@ -41,13 +41,30 @@ pub struct IpmSettings {
     pub tol_infeas: f64,
     /// Fraction of the step to the boundary of the cone taken each iteration. Default 0.98.
     pub step_fraction: f64,
-    /// Scale rows to unit norm and the objective to norm ≤ 1 before solving. Default true.
+    /// Scale the rows to unit norm before solving (and start from scaled identities sized for
+    /// them; without it the start is sized by the row norms). Default true.
     pub scale: bool,
+    /// With [`IpmSettings::scale`], also divide the objective by its norm. Default false: on
+    /// the order-1 relaxations of the public pivoting projections it costs iterations (20.6
+    /// against 15.5 per solve for Proposition 1), and the convergence tests are relative to
+    /// the objective's size either way.
+    pub scale_objective: bool,
+    /// In [`NativeIpm`]'s solve, when the first attempt ends [`SdpStatus::Failed`] or
+    /// [`SdpStatus::Inaccurate`], solve again with [`IpmSettings::scale`] flipped and keep the
+    /// better of the two (a certificate first, then the smaller largest residual). The
+    /// reported iterations and time are those of both attempts. [`IpmWorkspace`] ignores it.
+    /// Default true.
+    pub retry_scaled: bool,
     /// In [`NativeIpm`]'s solve, replace each PSD block whose constraints see only a subspace
     /// (with an objective positive definite on its complement) by the smaller block of
     /// [`crate::RangeReduction`], an exact reformulation whose solution is mapped back.
     /// [`IpmWorkspace`] ignores it. Default true.
     pub reduce_range: bool,
+    /// In [`NativeIpm`]'s solve, first take out of each PSD block the coordinates that
+    /// [`crate::LeafElimination`] removes (a binary or ±1 variable that enters only linear
+    /// rows of an order-1 relaxation), an exact reformulation whose solution is mapped back.
+    /// [`IpmWorkspace`] ignores it. Default true.
+    pub eliminate_leaves: bool,
 }
 
 impl Default for IpmSettings {
@@ -59,12 +76,19 @@ impl Default for IpmSettings {
             tol_infeas: 1e-8,
             step_fraction: 0.98,
             scale: true,
+            scale_objective: false,
+            retry_scaled: true,
             reduce_range: true,
+            eliminate_leaves: true,
         }
     }
 }
 
 impl IpmSettings {
+    fn scales_objective(&self) -> bool {
+        self.scale && self.scale_objective
+    }
+
     /// Checks that tolerances are positive and finite, the step fraction is in (0, 1) and
     /// `max_iter ≥ 1`.
     pub fn validate(&self) -> Result<(), RelaxError> {
@@ -118,34 +142,70 @@ impl NativeIpm {
 impl SdpSolver for NativeIpm {
     fn solve(&mut self, problem: &SdpProblem) -> Result<SdpSolution, RelaxError> {
         let t0 = Instant::now();
-        // A malformed problem is not reduced (`RangeReduction::new` validates it), and the
-        // workspace below reports its error.
-        let reduction =
-            if self.settings.reduce_range { crate::RangeReduction::new(problem) } else { None };
-        let mut sol = match &reduction {
-            Some(r) => {
-                let mut ws = IpmWorkspace::new(r.problem(), &self.settings)?;
-                let mut sol = r.recover(problem, ws.solve());
-                // The residuals are the original problem's now: an optimum that misses the
-                // tolerances there by more than rounding is reported as such.
-                let (res, s) = (sol.residuals, &self.settings);
-                if sol.status == SdpStatus::Optimal
-                    && (res.primal > 100.0 * s.tol_feas
-                        || res.dual > 100.0 * s.tol_feas
-                        || res.gap > 100.0 * s.tol_gap)
-                {
-                    sol.status = SdpStatus::Inaccurate;
-                }
-                sol
-            }
-            None => IpmWorkspace::new(problem, &self.settings)?.solve(),
+        // A malformed problem is not reduced (both reductions validate it first), and the
+        // workspace reports its error.
+        let leaves = if self.settings.eliminate_leaves {
+            crate::LeafElimination::new(problem)
+        } else {
+            None
         };
+        let outer = leaves.as_ref().map_or(problem, |l| l.problem());
+        let reduction =
+            if self.settings.reduce_range { crate::RangeReduction::new(outer) } else { None };
+        let inner = reduction.as_ref().map_or(outer, |r| r.problem());
+        let mut sol = IpmWorkspace::new(inner, &self.settings)?.solve();
+        if self.settings.retry_scaled
+            && matches!(sol.status, SdpStatus::Failed | SdpStatus::Inaccurate)
+        {
+            let flipped = IpmSettings { scale: !self.settings.scale, ..self.settings.clone() };
+            let other = IpmWorkspace::new(inner, &flipped)?.solve();
+            let iterations = sol.iterations + other.iterations;
+            if better(&other, &sol) {
+                sol = other;
+            }
+            sol.iterations = iterations;
+        }
+        if let Some(r) = &reduction {
+            sol = r.recover(outer, sol);
+        }
+        if let Some(l) = &leaves {
+            sol = l.recover(problem, sol);
+        }
+        if reduction.is_some() || leaves.is_some() {
+            // The residuals are the original problem's now: an optimum that misses the
+            // tolerances there by more than rounding is reported as such.
+            let (res, s) = (sol.residuals, &self.settings);
+            if sol.status == SdpStatus::Optimal
+                && (res.primal > 100.0 * s.tol_feas
+                    || res.dual > 100.0 * s.tol_feas
+                    || res.gap > 100.0 * s.tol_gap)
+            {
+                sol.status = SdpStatus::Inaccurate;
+            }
+        }
         sol.solve_time_s = t0.elapsed().as_secs_f64();
         Ok(sol)
     }
 
     fn name(&self) -> &'static str {
         "native"
+    }
+}
+
+/// Whether `a` is a better outcome than `b` for the caller: a certificate (optimum,
+/// infeasibility, unboundedness) beats an approximate point, which beats a failure; between
+/// two of the same kind, the smaller largest residual wins.
+fn better(a: &SdpSolution, b: &SdpSolution) -> bool {
+    let rank = |s: &SdpSolution| match s.status {
+        SdpStatus::Optimal | SdpStatus::Infeasible | SdpStatus::Unbounded => 0,
+        SdpStatus::Inaccurate => 1,
+        SdpStatus::Failed => 2,
+    };
+    let worst = |s: &SdpSolution| s.residuals.primal.max(s.residuals.dual).max(s.residuals.gap);
+    match rank(a).cmp(&rank(b)) {
+        std::cmp::Ordering::Less => true,
+        std::cmp::Ordering::Greater => false,
+        std::cmp::Ordering::Equal => worst(a) < worst(b),
     }
 }
 
@@ -301,7 +361,7 @@ impl IpmWorkspace {
     pub fn new(problem: &SdpProblem, settings: &IpmSettings) -> Result<Self, RelaxError> {
         problem.validate()?;
         settings.validate()?;
-        let model = Model::new(problem, settings.scale);
+        let model = Model::new(problem, settings.scale, settings.scales_objective());
         let m = model.m();
         let nmax = model.blocks.iter().map(|b| b.n).max().unwrap_or(0);
         let bw = model.blocks.iter().map(|b| BlockWork::new(b.n, b.r(), b.n_dense())).collect();
@@ -393,7 +453,7 @@ impl IpmWorkspace {
         for (b, (c, bm)) in c_blocks.iter().zip(&self.model.blocks).enumerate() {
             c.validate(&format!("c_blocks[{b}]"), bm.n)?;
         }
-        self.model.set_objective(c_blocks, c_lin, self.settings.scale);
+        self.model.set_objective(c_blocks, c_lin, self.settings.scales_objective());
         self.offset = offset;
         Ok(())
     }

@@ -192,13 +192,14 @@ fn frob2_of(a: &SymMatrix) -> f64 {
 }
 
 impl Model {
-    pub(crate) fn new(p: &SdpProblem, scale: bool) -> Self {
+    /// `scale`: rows to unit norm; `scale_obj`: the objective to norm ≤ 1.
+    pub(crate) fn new(p: &SdpProblem, scale: bool, scale_obj: bool) -> Self {
         let nb = p.blocks.len();
         let mut dicts: Vec<DictBuilder> = p.blocks.iter().map(|&n| DictBuilder::new(n)).collect();
         let mut c_dense: Vec<Mat<f64>> = p.c_blocks.iter().map(|c| c.to_dense()).collect();
         let mut cn2: f64 = c_dense.iter().map(super::dense::norm2).sum();
         cn2 += p.c_lin.iter().map(|v| v * v).sum::<f64>();
-        let obj_scale = if scale { cn2.sqrt().max(1.0) } else { 1.0 };
+        let obj_scale = if scale_obj { cn2.sqrt().max(1.0) } else { 1.0 };
         for c in &mut c_dense {
             for j in 0..c.ncols() {
                 for v in c.col_as_slice_mut(j) {
@@ -361,11 +362,11 @@ impl Model {
 
     /// Replaces the objective by (C_b, c_lin) of the same shapes, scaled as [`Model::new`]
     /// scales it; the constraints and their dictionaries are kept.
-    pub(crate) fn set_objective(&mut self, c_blocks: &[SymMatrix], c_lin: &[f64], scale: bool) {
+    pub(crate) fn set_objective(&mut self, c_blocks: &[SymMatrix], c_lin: &[f64], scale_obj: bool) {
         let mut c_dense: Vec<Mat<f64>> = c_blocks.iter().map(|c| c.to_dense()).collect();
         let mut cn2: f64 = c_dense.iter().map(super::dense::norm2).sum();
         cn2 += c_lin.iter().map(|v| v * v).sum::<f64>();
-        let obj_scale = if scale { cn2.sqrt().max(1.0) } else { 1.0 };
+        let obj_scale = if scale_obj { cn2.sqrt().max(1.0) } else { 1.0 };
         for (bm, c) in self.blocks.iter_mut().zip(&mut c_dense) {
             for j in 0..c.ncols() {
                 for v in c.col_as_slice_mut(j) {
