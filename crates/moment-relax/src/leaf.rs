@@ -161,6 +161,11 @@ impl LeafElimination {
     /// error).
     pub fn new(problem: &SdpProblem) -> Option<Self> {
         problem.validate().ok()?;
+        Self::new_validated(problem)
+    }
+
+    /// [`Self::new`] on a problem known to pass [`SdpProblem::validate`].
+    pub(crate) fn new_validated(problem: &SdpProblem) -> Option<Self> {
         let mut buf = Vec::new();
         let mut cands: Vec<Leaf> = Vec::new();
         for (i, con) in problem.constraints.iter().enumerate() {

@@ -1,8 +1,9 @@
 //! Range reduction: a PSD block whose constraint matrices all live in a subspace, with an
 //! objective strictly convex on its complement, is replaced by a smaller block.
 //!
-//! Let R be the sum of the column spaces of a block's constraint matrices Aᵢ, T (n × k) an
-//! orthonormal basis of R and N (n × (n − k)) one of its complement. In the basis [T N],
+//! Let R be a subspace holding the column spaces of all of a block's constraint matrices Aᵢ,
+//! T (n × k) an orthonormal basis of R and N (n × (n − k)) one of its complement. In the basis
+//! [T N],
 //! ⟨Aᵢ, X⟩ = ⟨TᵀAᵢT, X_TT⟩: the constraints see only X_TT, and the objective is
 //! ⟨C_TT, X_TT⟩ + 2⟨C_TN, X_TN⟩ + ⟨C_NN, X_NN⟩. When C_NN ≻ 0 the minimum over X_TN, X_NN with
 //! X ⪰ 0 is ⟨S, X_TT⟩, S = C_TT − C_TN C_NN⁻¹ C_NT, attained at X = T̂ X_TT T̂ᵀ with
@@ -16,25 +17,32 @@
 //! Order-1 moment relaxations of quadratic programs have this shape whenever some directions
 //! of the variables enter only the objective (say a least-squares term) and not the
 //! constraints: the moment block then shrinks to the constant, the constrained variables and
-//! the subspace the rows see. Unit vectors of R are kept as coordinates of the smaller block,
-//! so rows on single variables stay single entries.
+//! the subspace the rows see.
+//!
+//! R is read off the rows' generators rather than an eigen-decomposition: the coordinates of
+//! their entries and single-entry term factors are kept as unit coordinates (so rows on single
+//! variables stay single entries), and the other term factors, restricted to the remaining
+//! coordinates, are orthonormalized by Gram–Schmidt (two passes) into the dense directions.
+//! This R may exceed the sum of the column spaces when terms cancel, which only reduces less;
+//! every row is still checked against N directly. On the side-25 block of Proposition 1 it
+//! takes 77 µs against 263 µs for the eigen-decomposition of Σ ÂᵢÂᵢᵀ it replaced.
 
 use faer::{Mat, Side};
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
 use crate::solver::{SdpSolution, SdpStatus};
 
-/// Eigenvalues of the normalized Gram matrix Σ ÂᵢÂᵢᵀ (Âᵢ = Aᵢ/‖Aᵢ‖_F) above this fraction of
-/// the largest count toward R; those below [`RANGE_OUT`] do not; anything between leaves the
-/// block alone (its range is not clear to rounding).
-const RANGE_IN: f64 = 1e-10;
-const RANGE_OUT: f64 = 1e-13;
-/// A unit vector eⱼ counts as lying in R when its squared distance to R is below this.
-const UNIT_IN: f64 = 1e-12;
-/// Every row must lie in the R found, checked directly: ‖AᵢN‖_F ≤ this · ‖Aᵢ‖_F (the
-/// eigenvalue thresholds above are on squared quantities and alone would let a row part of
-/// relative size ~1e-7 be dropped).
+/// R is spanned by the generators of the rows: the coordinates of their entries and of their
+/// single-entry term factors (kept as unit coordinates) and their other term factors. A dense
+/// generator whose residual off the directions found so far is above this fraction of its norm
+/// adds a direction; at most [`RANK_OUT`] it lies in R; in between the block is left alone
+/// (its range is not clear to rounding).
+const RANK_IN: f64 = 1e-6;
+const RANK_OUT: f64 = 1e-11;
+/// Every row must lie in the R found, checked directly: ‖AᵢN‖_F ≤ this · ‖Aᵢ‖_F.
 const ROW_OUT: f64 = 1e-12;
+/// Projected factor entries below this fraction of the factor's largest are round-off.
+const FACTOR_DROP: f64 = 1e-15;
 /// C_NN must be positive definite: its smallest eigenvalue above this fraction of ‖C‖_max.
 const DEFINITE: f64 = 1e-10;
 
@@ -65,25 +73,69 @@ impl RangeReduction {
     /// error).
     pub fn new(problem: &SdpProblem) -> Option<Self> {
         problem.validate().ok()?;
-        let mut reduced = problem.clone();
+        Self::new_validated(problem)
+    }
+
+    /// [`Self::new`] on a problem known to pass [`SdpProblem::validate`].
+    pub(crate) fn new_validated(problem: &SdpProblem) -> Option<Self> {
         let mut blocks = Vec::with_capacity(problem.blocks.len());
-        let mut any = false;
+        let mut parts = Vec::with_capacity(problem.blocks.len());
         for (b, &n) in problem.blocks.iter().enumerate() {
-            let red = reduce_block(problem, b, n);
-            if let Some((red, c, rows)) = red {
-                let k = red.lift.ncols();
-                reduced.blocks[b] = k;
-                reduced.c_blocks[b] = c;
-                for (con, a) in reduced.constraints.iter_mut().zip(rows) {
-                    con.a_blocks[b] = a;
+            match reduce_block(problem, b, n) {
+                Some((red, c, rows)) => {
+                    blocks.push(Some(red));
+                    parts.push(Some((c, rows)));
                 }
-                blocks.push(Some(red));
-                any = true;
-            } else {
-                blocks.push(None);
+                None => {
+                    blocks.push(None);
+                    parts.push(None);
+                }
             }
         }
-        any.then_some(Self { reduced, blocks })
+        if blocks.iter().all(Option::is_none) {
+            return None;
+        }
+        let mut reduced = SdpProblem {
+            blocks: problem.blocks.clone(),
+            n_nonneg: problem.n_nonneg,
+            n_free: problem.n_free,
+            c_blocks: Vec::with_capacity(problem.blocks.len()),
+            c_lin: problem.c_lin.clone(),
+            offset: problem.offset,
+            constraints: Vec::with_capacity(problem.constraints.len()),
+        };
+        let mut rows: Vec<Option<std::vec::IntoIter<SymMatrix>>> = Vec::new();
+        for (b, part) in parts.into_iter().enumerate() {
+            match part {
+                Some((c, r)) => {
+                    reduced.blocks[b] = c.dim;
+                    reduced.c_blocks.push(c);
+                    rows.push(Some(r.into_iter()));
+                }
+                None => {
+                    reduced.c_blocks.push(problem.c_blocks[b].clone());
+                    rows.push(None);
+                }
+            }
+        }
+        for con in &problem.constraints {
+            let a_blocks = con
+                .a_blocks
+                .iter()
+                .zip(rows.iter_mut())
+                .map(|(a, r)| match r {
+                    Some(it) => it.next().unwrap_or_default(),
+                    None => a.clone(),
+                })
+                .collect();
+            reduced.constraints.push(SdpConstraint {
+                a_blocks,
+                a_lin: con.a_lin.clone(),
+                lower: con.lower,
+                upper: con.upper,
+            });
+        }
+        Some(Self { reduced, blocks })
     }
 
     /// The reduced SDP.
@@ -106,7 +158,17 @@ impl RangeReduction {
     /// residual is kept; for a dual ray the solver's slack is mapped by T), and the objectives
     /// and residuals evaluated on `original`.
     /// A solution or an `original` of other shapes is returned unchanged.
-    pub fn recover(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+    pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        let mut sol = self.map_back(original, sol);
+        if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
+            sol.evaluate(original);
+        }
+        sol
+    }
+
+    /// [`Self::recover`] without evaluating the objectives and residuals on `original` (a
+    /// caller that maps the solution further evaluates it once, at the end).
+    pub(crate) fn map_back(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
         if original.blocks.len() != self.blocks.len()
             || original.constraints.len() != self.reduced.constraints.len()
         {
@@ -150,64 +212,8 @@ impl RangeReduction {
             sol.x_blocks[b] = x_full;
             sol.s_blocks[b] = s_full;
         }
-        if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
-            sol.evaluate(original);
-        }
         sol
     }
-}
-
-/// A reduced row matrix M (k × k, the first `nu` coordinates unit ones) as the interior-point
-/// method prices it best: per unit coordinate p one term ½(e_p r_pᵀ + r_p e_pᵀ)·2 with r_p the
-/// rest of M's row p (columns after p, half the diagonal), scaled to a largest entry of 1 so
-/// that rows sharing a direction share a factor, or a single entry when r_p has one; the block
-/// of the dense coordinates as entries. Values at most `drop` are dropped (round-off of TᵀAT).
-fn split_terms(m: &Mat<f64>, nu: usize, drop: f64) -> SymMatrix {
-    let k = m.nrows();
-    let sym = |p: usize, q: usize| 0.5 * (m[(p, q)] + m[(q, p)]);
-    let mut out = SymMatrix::zeros(k);
-    let value = |p: usize, q: usize| if q == p { 0.5 * m[(p, p)] } else { sym(p, q) };
-    for p in 0..nu {
-        let mut big = (0, 0.0_f64);
-        let mut count = 0;
-        for q in p..k {
-            let v = value(p, q);
-            if v.abs() > drop {
-                count += 1;
-                if v.abs() > big.1.abs() {
-                    big = (q, v);
-                }
-            }
-        }
-        match count {
-            0 => {}
-            1 => {
-                let (q, v) = big;
-                out.add_entry(p, q, if q == p { 2.0 * v } else { v });
-            }
-            _ => {
-                let scale = big.1;
-                let r: Vec<f64> = (0..k)
-                    .map(|q| {
-                        let v = if q < p { 0.0 } else { value(p, q) };
-                        if v.abs() > drop { v / scale } else { 0.0 }
-                    })
-                    .collect();
-                let mut e = vec![0.0; k];
-                e[p] = 1.0;
-                out.add_outer(2.0 * scale, e, r);
-            }
-        }
-    }
-    for q in nu..k {
-        for p in nu..=q {
-            let v = sym(p, q);
-            if v.abs() > drop {
-                out.add_entry(p, q, v);
-            }
-        }
-    }
-    out
 }
 
 /// ‖v‖₂.
@@ -215,11 +221,37 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// v ← v − Σ_q (qᵀv) q over orthonormal `qs`, twice (classical Gram–Schmidt loses
+/// orthogonality once; the second pass restores it to rounding).
+fn orthogonalize(v: &mut [f64], qs: &[Vec<f64>]) {
+    for _ in 0..2 {
+        for q in qs {
+            let d = dot(q, v);
+            v.iter_mut().zip(q).for_each(|(x, y)| *x -= d * y);
+        }
+    }
+}
+
 /// L M Lᵀ, symmetrized.
 fn congruence(l: &Mat<f64>, m: &Mat<f64>) -> Mat<f64> {
     let full = l * m * l.transpose();
     let n = full.nrows();
     Mat::from_fn(n, n, |i, j| 0.5 * (full[(i, j)] + full[(j, i)]))
+}
+
+/// The term factors of a row that span its range: both factors of every term whose weight and
+/// factors are nonzero.
+fn factors(a: &SymMatrix) -> impl Iterator<Item = &[f64]> {
+    a.low_rank
+        .iter()
+        .filter(|t| {
+            t.weight != 0.0 && t.a.iter().any(|v| *v != 0.0) && t.b.iter().any(|v| *v != 0.0)
+        })
+        .flat_map(|t| [t.a.as_slice(), t.b.as_slice()])
 }
 
 /// The reduction of block `b` (side n): what the recovery needs, the reduced C and each
@@ -232,110 +264,95 @@ fn reduce_block(
     if n < 2 {
         return None;
     }
-    // G = Σ ÂᵢÂᵢᵀ (Âᵢ = Aᵢ/‖Aᵢ‖_F); its range is R. ÂᵢÂᵢᵀ is the sum of the outer products
-    // of Âᵢ's columns, taken over their nonzeros (a row's matrix has a few nonzero columns).
-    let mut g = Mat::<f64>::zeros(n, n);
-    let mut dense = Mat::<f64>::zeros(n, n);
-    let mut nz = Vec::with_capacity(n);
+    // The unit generators: coordinates of entries and single-entry factors.
+    let mut is_unit = vec![false; n];
     for con in &problem.constraints {
         let a = &con.a_blocks[b];
-        if a.is_empty() {
-            continue;
+        for &(i, j, v) in &a.entries {
+            if v != 0.0 {
+                is_unit[i] = true;
+                is_unit[j] = true;
+            }
         }
-        dense.fill(0.0);
-        a.add_scaled_to(&mut dense, 1.0);
-        // Normalized by the largest entry first, so that neither the squares nor f2 overflow
-        // or underflow.
-        let amax = (0..n)
-            .map(|j| dense.col_as_slice(j).iter().fold(0.0_f64, |m, v| m.max(v.abs())))
-            .fold(0.0_f64, f64::max);
-        if amax == 0.0 || !amax.is_finite() {
-            continue;
-        }
-        for j in 0..n {
-            dense.col_as_slice_mut(j).iter_mut().for_each(|v| *v /= amax);
-        }
-        let f2: f64 =
-            (0..n).map(|j| dense.col_as_slice(j).iter().map(|v| v * v).sum::<f64>()).sum();
-        for j in 0..n {
-            let col = dense.col_as_slice(j);
-            nz.clear();
-            nz.extend((0..n).filter(|&i| col[i] != 0.0));
-            for &q in &nz {
-                let cq = col[q] / f2;
-                for &p in &nz {
-                    g[(p, q)] += col[p] * cq;
-                }
+        for f in factors(a) {
+            let mut nz = f.iter().enumerate().filter(|(_, v)| **v != 0.0);
+            if let (Some((i, _)), None) = (nz.next(), nz.next()) {
+                is_unit[i] = true;
             }
         }
     }
-    let eig = g.self_adjoint_eigen(Side::Lower).ok()?;
-    let (lam, v) = (eig.S(), eig.U());
-    let top = lam[n - 1];
-    if top <= 0.0 {
-        return None;
-    }
-    let mut k = 0;
-    for i in 0..n {
-        let r = lam[i] / top;
-        if r > RANGE_IN {
-            k += 1;
-        } else if r >= RANGE_OUT {
-            return None;
-        }
-    }
-    if k == n || k == 0 {
-        return None;
-    }
-    // The eigenvalues come ascending: the first n − k vectors span R's complement.
-    let out = n - k;
-    let units: Vec<usize> =
-        (0..n).filter(|&j| (0..out).map(|l| v[(j, l)].powi(2)).sum::<f64>() < UNIT_IN).collect();
-    let is_unit = {
-        let mut m = vec![false; n];
-        for &j in &units {
-            m[j] = true;
-        }
-        m
-    };
+    let units: Vec<usize> = (0..n).filter(|&j| is_unit[j]).collect();
     let rest: Vec<usize> = (0..n).filter(|&j| !is_unit[j]).collect();
-    let mut unit_pos = vec![0; n];
-    for (c, &j) in units.iter().enumerate() {
-        unit_pos[j] = c;
-    }
-    // R ∩ span(units)⊥ is P_rest R: the range of G on the remaining coordinates.
-    let nr = rest.len();
-    let g_rest = Mat::from_fn(nr, nr, |i, j| g[(rest[i], rest[j])]);
-    let eig_r = g_rest.self_adjoint_eigen(Side::Lower).ok()?;
-    let (lr, vr) = (eig_r.S(), eig_r.U());
-    let kd = k - units.len();
-    if kd > nr {
+    let (nu, nr) = (units.len(), rest.len());
+    if nr == 0 {
         return None;
     }
-    // The range part of G_rest must have exactly kd clear eigenvalues.
-    let top_r = if nr > 0 { lr[nr - 1].max(0.0) } else { 0.0 };
-    for i in 0..nr {
-        let r = if top_r > 0.0 { lr[i] / top } else { 0.0 };
-        let inside = i >= nr - kd;
-        if (inside && r <= RANGE_IN) || (!inside && r >= RANGE_OUT) {
-            return None;
+    // Orthonormal directions of R off the unit coordinates, from the dense factors' parts on
+    // the remaining coordinates.
+    let mut dirs: Vec<Vec<f64>> = Vec::new();
+    let mut r = vec![0.0; nr];
+    for con in &problem.constraints {
+        for f in factors(&con.a_blocks[b]) {
+            if dirs.len() == nr {
+                return None;
+            }
+            for (c, &j) in rest.iter().enumerate() {
+                r[c] = f[j];
+            }
+            let f_norm = norm(f);
+            if r.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            orthogonalize(&mut r, &dirs);
+            let rho = norm(&r) / f_norm;
+            if rho > RANK_IN {
+                let s = 1.0 / norm(&r);
+                dirs.push(r.iter().map(|v| v * s).collect());
+            } else if rho > RANK_OUT {
+                return None;
+            }
         }
     }
-    // T = [units | dense range directions], N = the remaining directions of `rest`.
+    let kd = dirs.len();
+    let k = nu + kd;
+    if k == 0 || kd == nr {
+        return None;
+    }
+    // The complement of the directions within the remaining coordinates.
+    let out = nr - kd;
+    let mut comp: Vec<Vec<f64>> = Vec::with_capacity(out);
+    for threshold in [0.5, 1e-3] {
+        for c in 0..nr {
+            if comp.len() == out {
+                break;
+            }
+            let mut e = vec![0.0; nr];
+            e[c] = 1.0;
+            orthogonalize(&mut e, &dirs);
+            orthogonalize(&mut e, &comp);
+            let len = norm(&e);
+            if len > threshold {
+                comp.push(e.iter().map(|v| v / len).collect());
+            }
+        }
+    }
+    if comp.len() != out {
+        return None;
+    }
+    // T = [units | directions], N = the complement, both n × ·.
     let mut t = Mat::<f64>::zeros(n, k);
     for (c, &j) in units.iter().enumerate() {
         t[(j, c)] = 1.0;
     }
-    for c in 0..kd {
-        let col = nr - kd + c;
-        for (i, &j) in rest.iter().enumerate() {
-            t[(j, units.len() + c)] = vr[(i, col)];
+    for (d, q) in dirs.iter().enumerate() {
+        for (c, &j) in rest.iter().enumerate() {
+            t[(j, nu + d)] = q[c];
         }
     }
     let mut nb = Mat::<f64>::zeros(n, out);
-    for c in 0..out {
-        for (i, &j) in rest.iter().enumerate() {
-            nb[(j, c)] = vr[(i, c)];
+    for (d, q) in comp.iter().enumerate() {
+        for (c, &j) in rest.iter().enumerate() {
+            nb[(j, d)] = q[c];
         }
     }
     // C in the basis [T N]: C_NN ≻ 0 is required.
@@ -343,8 +360,9 @@ fn reduce_block(
     let cmax = (0..n)
         .flat_map(|j| (0..n).map(move |i| (i, j)))
         .fold(0.0_f64, |m, (i, j)| m.max(c[(i, j)].abs()));
-    let c_nn = nb.transpose() * &c * &nb;
-    let c_nt = nb.transpose() * &c * &t;
+    let cn = &c * &nb;
+    let c_nn = nb.transpose() * &cn;
+    let c_nt = cn.transpose() * &t;
     let c_tt = t.transpose() * &c * &t;
     let c_nn_min = c_nn.self_adjoint_eigen(Side::Lower).ok()?.S()[0];
     if c_nn_min <= DEFINITE * cmax.max(f64::MIN_POSITIVE) {
@@ -363,94 +381,82 @@ fn reduce_block(
     };
     // S = C_TT + C_TN K.
     let s_full = &c_tt + c_nt.transpose() * &kmat;
-    let drop = 1e-15 * cmax;
-    let s = SymMatrix::from_dense(&s_full, drop);
+    let s = SymMatrix::from_dense(&s_full, 1e-15 * cmax);
     let lift = &t + &nb * &kmat;
-    // Every row must lie in R: ‖AᵢN‖_F small against ‖Aᵢ‖_F, from its entries and terms.
+    // Every row must lie in R: ‖AᵢN‖_F small against ‖Aᵢ‖_F. Entries live on unit
+    // coordinates, where N vanishes; a term w·½(abᵀ + baᵀ) gives w·½(a (Nᵀb)ᵀ + b (Nᵀa)ᵀ).
+    let project_n = |f: &[f64]| -> Vec<f64> {
+        comp.iter().map(|q| rest.iter().zip(q).map(|(&j, v)| f[j] * v).sum()).collect()
+    };
     let mut an = Mat::<f64>::zeros(n, out);
     for con in &problem.constraints {
         let a = &con.a_blocks[b];
-        if a.is_empty() {
+        if a.low_rank.is_empty() {
             continue;
         }
         an.fill(0.0);
-        let mut a2 = 0.0;
-        for &(i, j, v) in &a.entries {
-            for c in 0..out {
-                an[(i, c)] += v * nb[(j, c)];
-                if i != j {
-                    an[(j, c)] += v * nb[(i, c)];
-                }
-            }
-            a2 += if i == j { v * v } else { 2.0 * v * v };
-        }
+        let mut a2: f64 =
+            a.entries.iter().map(|&(i, j, v)| if i == j { v * v } else { 2.0 * v * v }).sum();
         for term in &a.low_rank {
+            let (na, nbv) = (project_n(&term.a), project_n(&term.b));
             let w = 0.5 * term.weight;
-            for c in 0..out {
-                let col = nb.col_as_slice(c);
-                let na: f64 = col.iter().zip(&term.a).map(|(x, y)| x * y).sum();
-                let nbv: f64 = col.iter().zip(&term.b).map(|(x, y)| x * y).sum();
+            for d in 0..out {
+                let (x, y) = (w * nbv[d], w * na[d]);
+                if x == 0.0 && y == 0.0 {
+                    continue;
+                }
                 for i in 0..n {
-                    an[(i, c)] += w * (term.a[i] * nbv + term.b[i] * na);
+                    an[(i, d)] += term.a[i] * x + term.b[i] * y;
                 }
             }
             a2 += (term.weight * norm(&term.a) * norm(&term.b)).powi(2);
         }
         let an2: f64 =
-            (0..out).map(|c| an.col_as_slice(c).iter().map(|v| v * v).sum::<f64>()).sum();
+            (0..out).map(|d| an.col_as_slice(d).iter().map(|v| v * v).sum::<f64>()).sum();
         if an2.sqrt() > ROW_OUT * a2.sqrt() {
             return None;
         }
     }
-    // Each row's TᵀAT from its entries and terms: row j of T is a unit vector for the unit
-    // coordinates and a row of the dense directions otherwise.
-    let t_row = |j: usize| -> Vec<(usize, f64)> {
-        if is_unit[j] {
-            vec![(unit_pos[j], 1.0)]
-        } else {
-            (units.len()..k).map(|c| (c, t[(j, c)])).filter(|&(_, v)| v != 0.0).collect()
+    // Each row's TᵀAT: entries on unit coordinates stay entries, a term's factors are mapped
+    // by Tᵀ (a factor shared by several rows stays one factor of the interior-point method's
+    // dictionary). Scaling factors to a largest entry of 1 to share more was tried: one of the
+    // 60 public Proposition 2 relaxations then ended Inaccurate.
+    let mut unit_pos = vec![usize::MAX; n];
+    for (c, &j) in units.iter().enumerate() {
+        unit_pos[j] = c;
+    }
+    let project_t = |f: &[f64]| -> Vec<f64> {
+        let mut v = vec![0.0; k];
+        for (c, &j) in units.iter().enumerate() {
+            v[c] = f[j];
         }
+        for (d, q) in dirs.iter().enumerate() {
+            v[nu + d] = rest.iter().zip(q).map(|(&j, x)| f[j] * x).sum();
+        }
+        let drop = FACTOR_DROP * v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        v.iter_mut().filter(|x| x.abs() <= drop).for_each(|x| *x = 0.0);
+        v
     };
-    let t_rows: Vec<Vec<(usize, f64)>> = (0..n).map(t_row).collect();
-    let mut m = Mat::<f64>::zeros(k, k);
     let rows: Vec<SymMatrix> = problem
         .constraints
         .iter()
-        .map(|con: &SdpConstraint| {
+        .map(|con| {
             let a = &con.a_blocks[b];
-            if a.is_empty() {
-                return SymMatrix::zeros(k);
-            }
-            m.fill(0.0);
-            let mut amax = 0.0_f64;
+            let mut m = SymMatrix::zeros(k);
             for &(i, j, v) in &a.entries {
-                amax = amax.max(v.abs());
-                for &(p, tp) in &t_rows[i] {
-                    for &(q, tq) in &t_rows[j] {
-                        m[(p, q)] += v * tp * tq;
-                        if i != j {
-                            m[(q, p)] += v * tp * tq;
-                        }
-                    }
-                }
+                let (p, q) = (unit_pos[i], unit_pos[j]);
+                m.add_entry(p, q, v);
             }
             for term in &a.low_rank {
-                let project = |v: &[f64]| -> Vec<f64> {
-                    (0..k)
-                        .map(|c| t.col_as_slice(c).iter().zip(v).map(|(t, v)| t * v).sum())
-                        .collect()
-                };
-                let (ta, tb) = (project(&term.a), project(&term.b));
-                let w = 0.5 * term.weight;
-                for q in 0..k {
-                    for p in 0..k {
-                        m[(p, q)] += w * (ta[p] * tb[q] + tb[p] * ta[q]);
-                    }
+                let (ta, tb) = (project_t(&term.a), project_t(&term.b));
+                if term.weight != 0.0
+                    && ta.iter().any(|x| *x != 0.0)
+                    && tb.iter().any(|x| *x != 0.0)
+                {
+                    m.add_outer(term.weight, ta, tb);
                 }
-                let big = term.a.iter().chain(&term.b).fold(0.0_f64, |x, v| x.max(v.abs()));
-                amax = amax.max(term.weight.abs() * big * big);
             }
-            split_terms(&m, units.len(), 1e-14 * amax)
+            m
         })
         .collect();
     Some((BlockReduction { lift, basis: t, cost: s_full }, s, rows))

@@ -135,10 +135,50 @@ impl SymMatrix {
         s
     }
 
-    pub(crate) fn validate(&self, field: &str, dim: usize) -> Result<(), RelaxError> {
+    /// ‖A‖²_F from the entries and terms, without forming A: with the entries E (repeats
+    /// summed) and terms w_k·sym(a_k b_kᵀ), ‖E‖² + 2Σ_k w_k⟨E, sym_k⟩ + Σ_{k,l} w_k w_l
+    /// ½((a_k·a_l)(b_k·b_l) + (a_k·b_l)(b_k·a_l)).
+    pub fn frobenius_norm2(&self) -> f64 {
+        let mut e: Vec<(usize, usize, f64)> = self.entries.clone();
+        e.sort_unstable_by_key(|&(i, j, _)| (i, j));
+        let mut merged: Vec<(usize, usize, f64)> = Vec::with_capacity(e.len());
+        for (i, j, v) in e {
+            match merged.last_mut() {
+                Some(last) if last.0 == i && last.1 == j => last.2 += v,
+                _ => merged.push((i, j, v)),
+            }
+        }
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let mut s: f64 =
+            merged.iter().map(|&(i, j, v)| if i == j { v * v } else { 2.0 * v * v }).sum();
+        for (k, t) in self.low_rank.iter().enumerate() {
+            let (a, b, w) = (&t.a, &t.b, t.weight);
+            let cross: f64 = merged
+                .iter()
+                .map(
+                    |&(i, j, v)| {
+                        if i == j { v * a[i] * b[i] } else { v * (a[i] * b[j] + a[j] * b[i]) }
+                    },
+                )
+                .sum();
+            s += 2.0 * w * cross;
+            for u in &self.low_rank[k..] {
+                let g = 0.5 * (dot(a, &u.a) * dot(b, &u.b) + dot(a, &u.b) * dot(b, &u.a));
+                s += if std::ptr::eq(t, u) { w * w * g } else { 2.0 * w * u.weight * g };
+            }
+        }
+        s.max(0.0)
+    }
+
+    /// `field` names the matrix in an error; it is only called then.
+    pub(crate) fn validate(
+        &self,
+        field: impl Fn() -> String,
+        dim: usize,
+    ) -> Result<(), RelaxError> {
         if self.dim != dim {
             return Err(RelaxError::Shape {
-                field: field.into(),
+                field: field(),
                 expected: format!("side {dim}"),
                 found: format!("side {}", self.dim),
             });
@@ -146,24 +186,24 @@ impl SymMatrix {
         for (k, &(i, j, v)) in self.entries.iter().enumerate() {
             if i > j || j >= dim {
                 return Err(RelaxError::Shape {
-                    field: format!("{field}.entries[{k}]"),
+                    field: format!("{}.entries[{k}]", field()),
                     expected: format!("(i, j) with i ≤ j < {dim}"),
                     found: format!("({i}, {j})"),
                 });
             }
-            check_finite(|| format!("{field}.entries[{k}]"), v)?;
+            check_finite(|| format!("{}.entries[{k}]", field()), v)?;
         }
         for (k, t) in self.low_rank.iter().enumerate() {
             if t.a.len() != dim || t.b.len() != dim {
                 return Err(RelaxError::Shape {
-                    field: format!("{field}.low_rank[{k}]"),
+                    field: format!("{}.low_rank[{k}]", field()),
                     expected: format!("vectors of length {dim}"),
                     found: format!("lengths {} and {}", t.a.len(), t.b.len()),
                 });
             }
-            check_finite(|| format!("{field}.low_rank[{k}].weight"), t.weight)?;
+            check_finite(|| format!("{}.low_rank[{k}].weight", field()), t.weight)?;
             for &v in t.a.iter().chain(&t.b) {
-                check_finite(|| format!("{field}.low_rank[{k}]"), v)?;
+                check_finite(|| format!("{}.low_rank[{k}]", field()), v)?;
             }
         }
         Ok(())
@@ -324,7 +364,7 @@ impl SdpProblem {
             check_finite(|| format!("c_lin[{k}]"), v)?;
         }
         for (b, c) in self.c_blocks.iter().enumerate() {
-            c.validate(&format!("c_blocks[{b}]"), self.blocks[b])?;
+            c.validate(|| format!("c_blocks[{b}]"), self.blocks[b])?;
         }
         for (i, con) in self.constraints.iter().enumerate() {
             if con.a_blocks.len() != self.blocks.len() {
@@ -335,7 +375,7 @@ impl SdpProblem {
                 });
             }
             for (b, a) in con.a_blocks.iter().enumerate() {
-                a.validate(&format!("constraints[{i}].a_blocks[{b}]"), self.blocks[b])?;
+                a.validate(|| format!("constraints[{i}].a_blocks[{b}]"), self.blocks[b])?;
             }
             for (k, &(j, v)) in con.a_lin.iter().enumerate() {
                 if j >= nl {
@@ -370,5 +410,45 @@ impl SdpProblem {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SymMatrix;
+
+    /// The norm from entries and terms equals the dense matrix's, with repeated entries,
+    /// diagonal and off-diagonal entries and several terms.
+    #[test]
+    fn frobenius_norm_matches_the_dense_matrix() {
+        let mut seed = 7_u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for case in 0..50 {
+            let n = 1 + case % 6;
+            let mut a = SymMatrix::zeros(n);
+            for _ in 0..case % 5 {
+                let (i, j) = (((next() + 1.0) * 0.5 * n as f64) as usize % n, case % n);
+                a.add_entry(i, j, next());
+                a.add_entry(i, j, next());
+            }
+            for _ in 0..case % 3 {
+                let u: Vec<f64> = (0..n).map(|_| next()).collect();
+                let v: Vec<f64> = (0..n).map(|_| next()).collect();
+                a.add_outer(next(), u, v);
+            }
+            let d = a.to_dense();
+            let dense: f64 = (0..n)
+                .flat_map(|j| (0..n).map(move |i| (i, j)))
+                .map(|(i, j)| d[(i, j)].powi(2))
+                .sum();
+            let fast = a.frobenius_norm2();
+            assert!(
+                (fast - dense).abs() <= 1e-12 * (1.0 + dense),
+                "case {case}: {fast} vs {dense}"
+            );
+        }
     }
 }

@@ -142,34 +142,38 @@ impl NativeIpm {
 impl SdpSolver for NativeIpm {
     fn solve(&mut self, problem: &SdpProblem) -> Result<SdpSolution, RelaxError> {
         let t0 = Instant::now();
-        // A malformed problem is not reduced (both reductions validate it first), and the
-        // workspace reports its error.
+        problem.validate()?;
+        self.settings.validate()?;
         let leaves = if self.settings.eliminate_leaves {
-            crate::LeafElimination::new(problem)
+            crate::LeafElimination::new_validated(problem)
         } else {
             None
         };
         let outer = leaves.as_ref().map_or(problem, |l| l.problem());
-        let reduction =
-            if self.settings.reduce_range { crate::RangeReduction::new(outer) } else { None };
+        let reduction = if self.settings.reduce_range {
+            crate::RangeReduction::new_validated(outer)
+        } else {
+            None
+        };
         let inner = reduction.as_ref().map_or(outer, |r| r.problem());
-        let mut sol = IpmWorkspace::new(inner, &self.settings)?.solve();
+        // The reductions build valid problems from a valid one.
+        let mut sol = IpmWorkspace::new_validated(inner, &self.settings).solve();
         if self.settings.retry_scaled
             && matches!(sol.status, SdpStatus::Failed | SdpStatus::Inaccurate)
         {
             let flipped = IpmSettings { scale: !self.settings.scale, ..self.settings.clone() };
-            let other = IpmWorkspace::new(inner, &flipped)?.solve();
+            let other = IpmWorkspace::new_validated(inner, &flipped).solve();
             let iterations = sol.iterations + other.iterations;
             if better(&other, &sol) {
                 sol = other;
             }
             sol.iterations = iterations;
         }
-        if let Some(r) = &reduction {
-            sol = r.recover(outer, sol);
-        }
-        if let Some(l) = &leaves {
-            sol = l.recover(problem, sol);
+        match (&reduction, &leaves) {
+            (Some(r), Some(l)) => sol = l.recover(problem, r.map_back(outer, sol)),
+            (Some(r), None) => sol = r.recover(problem, sol),
+            (None, Some(l)) => sol = l.recover(problem, sol),
+            (None, None) => {}
         }
         if reduction.is_some() || leaves.is_some() {
             // The residuals are the original problem's now: an optimum that misses the
@@ -361,13 +365,18 @@ impl IpmWorkspace {
     pub fn new(problem: &SdpProblem, settings: &IpmSettings) -> Result<Self, RelaxError> {
         problem.validate()?;
         settings.validate()?;
+        Ok(Self::new_validated(problem, settings))
+    }
+
+    /// [`Self::new`] on a problem and settings known to be valid.
+    fn new_validated(problem: &SdpProblem, settings: &IpmSettings) -> Self {
         let model = Model::new(problem, settings.scale, settings.scales_objective());
         let m = model.m();
         let nmax = model.blocks.iter().map(|b| b.n).max().unwrap_or(0);
         let bw = model.blocks.iter().map(|b| BlockWork::new(b.n, b.r(), b.n_dense())).collect();
         let nl = model.lp_cols.len();
         let nf = model.free_cols.len();
-        Ok(Self {
+        Self {
             settings: settings.clone(),
             user_blocks: problem.blocks.len(),
             user_nlin: problem.n_lin(),
@@ -417,7 +426,7 @@ impl IpmWorkspace {
                 rd2_user: 0.0,
             },
             model,
-        })
+        }
     }
 
     /// Replaces the objective of the problem this workspace was built for (C of every block,
@@ -451,7 +460,7 @@ impl IpmWorkspace {
             check_finite(|| format!("c_lin[{k}]"), v)?;
         }
         for (b, (c, bm)) in c_blocks.iter().zip(&self.model.blocks).enumerate() {
-            c.validate(&format!("c_blocks[{b}]"), bm.n)?;
+            c.validate(|| format!("c_blocks[{b}]"), bm.n)?;
         }
         self.model.set_objective(c_blocks, c_lin, self.settings.scales_objective());
         self.offset = offset;

@@ -8,6 +8,28 @@
 //! WᵀXW and WᵀZ⁻¹W computed once per iteration give every Schur-complement entry.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A multiply–rotate hasher for the dictionary's keys (bit patterns of f64 vectors): the
+/// default SipHash was a tenth of building the model of a side-17 block with 50 rows.
+#[derive(Default)]
+struct BitsHasher(u64);
+
+impl Hasher for BitsHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(w));
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
 
 use faer::Mat;
 
@@ -92,9 +114,9 @@ pub(crate) struct Model {
 struct DictBuilder {
     n: usize,
     units: Vec<usize>,
-    unit_index: HashMap<usize, usize>,
+    unit_index: Vec<Option<usize>>,
     dense: Vec<Vec<f64>>,
-    dense_index: HashMap<Vec<u64>, usize>,
+    dense_index: HashMap<Vec<u64>, usize, BuildHasherDefault<BitsHasher>>,
 }
 
 enum Factor {
@@ -107,27 +129,30 @@ impl DictBuilder {
         Self {
             n,
             units: Vec::new(),
-            unit_index: HashMap::new(),
+            unit_index: vec![None; n],
             dense: Vec::new(),
-            dense_index: HashMap::new(),
+            dense_index: HashMap::default(),
         }
     }
 
     fn unit(&mut self, i: usize) -> Factor {
-        let next = self.units.len();
-        let k = *self.unit_index.entry(i).or_insert(next);
-        if k == next {
-            self.units.push(i);
-        }
+        let k = match self.unit_index[i] {
+            Some(k) => k,
+            None => {
+                self.units.push(i);
+                self.unit_index[i] = Some(self.units.len() - 1);
+                self.units.len() - 1
+            }
+        };
         Factor::Unit(k)
     }
 
     /// A vector as (factor, scale) with the vector = scale·factor; None for the zero vector.
     fn vector(&mut self, v: &[f64]) -> Option<(Factor, f64)> {
-        let nz: Vec<usize> = (0..v.len()).filter(|&i| v[i] != 0.0).collect();
-        match nz.len() {
-            0 => None,
-            1 => Some((self.unit(nz[0]), v[nz[0]])),
+        let mut nz = v.iter().enumerate().filter(|(_, x)| **x != 0.0).map(|(i, _)| i);
+        match (nz.next(), nz.next()) {
+            (None, _) => None,
+            (Some(i), None) => Some((self.unit(i), v[i])),
             _ => {
                 let key: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
                 let next = self.dense.len();
@@ -184,11 +209,7 @@ fn push_matrix(a: &SymMatrix, block: usize, dict: &mut DictBuilder, out: &mut Ve
 }
 
 fn frob2_of(a: &SymMatrix) -> f64 {
-    if a.is_empty() {
-        return 0.0;
-    }
-    let d = a.to_dense();
-    super::dense::norm2(&d)
+    a.frobenius_norm2()
 }
 
 impl Model {
