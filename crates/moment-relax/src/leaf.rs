@@ -21,9 +21,13 @@
 //! X_kr a/p, the maximum-determinant completion), which is PSD because p X_jj ≥ a². y: the
 //! multiplier of the eliminated equality is chosen so that S = C − 𝒜ᵀy is PSD whenever the
 //! reduced slack is: with γ_jj, γ_rj the entries of C − Σ yᵢAᵢ over the other rows, g =
-//! αγ_jj + 2γ_rj (the reduced slack of u minus ν) and ν ≥ 0 the multiplier of D X_rr − u ≥ 0,
-//! taking S_jj = (g + 2ν)/D makes the Schur complement of S_jj in S equal to the reduced slack
-//! plus ν·(…)² ⪰ 0 (module tests check it).
+//! αγ_jj + 2γ_rj (the reduced slack s̃_u of u minus ν) and ν ≥ 0 the multiplier of
+//! D X_rr − u ≥ 0, taking S_jj = (g + 2ν)/D makes the Schur complement of S_jj in S equal to
+//! the reduced slack plus Dν·s̃_u/(ν + s̃_u)·e_r e_rᵀ ⪰ 0 (tests/leaf.rs checks C − 𝒜ᵀy ⪰ 0).
+//!
+//! A kept row proportional to an eliminated equality becomes empty (coefficients that cancel
+//! to rounding are zero) and is dropped when 0 is within its bounds; otherwise nothing is
+//! eliminated and the solver sees the original problem.
 use faer::Mat;
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
@@ -32,6 +36,14 @@ use crate::solver::{SdpSolution, SdpStatus};
 /// D² = α² + 4β must exceed this fraction of α² + 4|β|: a flat 2 × 2 cone (t₁ = t₂) would
 /// leave u without an interior.
 const OPEN_CONE: f64 = 1e-10;
+/// |α|, |β| above this leave the coordinate in the block (X_jj would be a huge multiple of
+/// the other entries, and the substituted coefficients could overflow).
+const MAX_RATIO: f64 = 1e8;
+/// A substituted coefficient that is a sum of parts cancelling to within this fraction of
+/// their magnitudes is zero: a row proportional to the eliminated equality becomes empty
+/// instead of a row of rounding noise (which the row scaling would blow up into a false
+/// constraint).
+const CANCEL: f64 = 1e-14;
 
 /// One eliminated coordinate.
 #[derive(Debug, Clone)]
@@ -62,6 +74,9 @@ pub struct LeafElimination {
     kept_rows: Vec<usize>,
     /// The original number of nonnegative variables (the leaves' u come right after them).
     n_nonneg: usize,
+    /// The original numbers of constraints and of linear variables.
+    n_rows: usize,
+    n_lin: usize,
 }
 
 /// The value of entry (p, q) of `m` (p ≠ q: the off-diagonal entry, counted once).
@@ -122,6 +137,9 @@ fn candidates_of(p: &SdpProblem, i: usize, con: &SdpConstraint, buf: &mut Vec<us
         }
         let alpha = -2.0 * entry_value(a, r, j) / e_jj;
         let beta = -entry_value(a, r, r) / e_jj;
+        if !(alpha.abs() <= MAX_RATIO && beta.abs() <= MAX_RATIO) {
+            continue;
+        }
         let disc = alpha * alpha + 4.0 * beta;
         // NaN (from an infinite ratio) fails the test too.
         let open = disc > OPEN_CONE * (alpha * alpha + 4.0 * beta.abs());
@@ -228,8 +246,13 @@ impl LeafElimination {
             offset: problem.offset,
             constraints: Vec::with_capacity(problem.constraints.len()),
         };
-        let reduce = |b: usize, m: &SymMatrix, lin: &mut Vec<(usize, f64)>| {
-            reduce_matrix(m, &maps[b], reduced_side(problem, &is_leaf, b), &leaves, b, nn, lin)
+        let mut finite = true;
+        let mut reduce = |b: usize, m: &SymMatrix, lin: &mut Vec<(usize, f64)>| {
+            let side = reduced_side(problem, &is_leaf, b);
+            let out = reduce_matrix(m, &maps[b], side, &leaves, b, nn, lin);
+            finite &= out.entries.iter().all(|e| e.2.is_finite())
+                && lin.iter().all(|(_, v)| v.is_finite());
+            out
         };
         let mut c_u = Vec::new();
         for b in 0..nb {
@@ -249,7 +272,16 @@ impl LeafElimination {
             }
             let mut a_lin: Vec<(usize, f64)> =
                 con.a_lin.iter().map(|&(k, v)| (lin_map(k), v)).collect();
-            let a_blocks = (0..nb).map(|b| reduce(b, &con.a_blocks[b], &mut a_lin)).collect();
+            let a_blocks: Vec<SymMatrix> =
+                (0..nb).map(|b| reduce(b, &con.a_blocks[b], &mut a_lin)).collect();
+            if a_blocks.iter().all(SymMatrix::is_empty) && a_lin.iter().all(|(_, v)| *v == 0.0) {
+                // A multiple of eliminated equalities: 0 ∈ [l, u] holds it; otherwise the
+                // original is infeasible, which the solver is left to certify on it.
+                if con.lower <= 0.0 && 0.0 <= con.upper {
+                    continue;
+                }
+                return None;
+            }
             reduced.constraints.push(SdpConstraint {
                 a_blocks,
                 a_lin,
@@ -258,6 +290,9 @@ impl LeafElimination {
             });
             kept_rows.push(i);
         }
+        if !finite {
+            return None;
+        }
         for (l, leaf) in leaves.iter().enumerate() {
             let mut con = SdpConstraint::new(&reduced.blocks, 0.0, f64::INFINITY);
             let r = maps[leaf.block][leaf.r].unwrap_or(0);
@@ -265,7 +300,8 @@ impl LeafElimination {
             con.a_lin.push((nn + l, -1.0));
             reduced.constraints.push(con);
         }
-        Some(Self { reduced, leaves, maps, kept_rows, n_nonneg: nn })
+        let (n_rows, n_lin) = (problem.constraints.len(), problem.n_lin());
+        Some(Self { reduced, leaves, maps, kept_rows, n_nonneg: nn, n_rows, n_lin })
     }
 
     /// The reduced SDP.
@@ -284,7 +320,10 @@ impl LeafElimination {
     pub fn recover(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
         let red = &self.reduced;
         let shapes_match = original.blocks.len() == red.blocks.len()
-            && original.constraints.len() == self.kept_rows.len() + self.leaves.len()
+            && original.blocks.iter().zip(&self.maps).all(|(&n, map)| n == map.len())
+            && original.constraints.len() == self.n_rows
+            && original.n_lin() == self.n_lin
+            && original.n_nonneg == self.n_nonneg
             && sol.y.len() == red.constraints.len()
             && sol.x_lin.len() == red.n_lin()
             && sol.x_blocks.len() == red.blocks.len()
@@ -342,7 +381,8 @@ impl LeafElimination {
             for (l, leaf) in self.leaves.iter().enumerate().filter(|(_, l)| l.block == b) {
                 let (j, r) = (leaf.j, leaf.r);
                 let p = x[(r, r)];
-                let a = leaf.t1 * p + sol.x_lin[nn + l];
+                // p = 0 forces a = 0 (and X_jj = 0) in the 2 × 2 cone.
+                let a = if p > 0.0 { leaf.t1 * p + sol.x_lin[nn + l] } else { 0.0 };
                 let ratio = if p > 0.0 { a / p } else { 0.0 };
                 for k in 0..n {
                     if k != j {
@@ -460,6 +500,8 @@ fn reduce_matrix(
             out.add_outer(t.weight, a, bb);
         }
     }
+    // The X_rr coefficient each partner gets, with the magnitudes of its parts.
+    let mut on_rr: Vec<(usize, f64, f64)> = Vec::new();
     for (l, leaf) in leaves.iter().enumerate().filter(|(_, l)| l.block == b) {
         let (j, r) = (leaf.j, leaf.r);
         let v_jj = entry_value(m, j, j);
@@ -468,14 +510,34 @@ fn reduce_matrix(
             continue;
         }
         // ⟨M, X⟩ ∋ v_jj X_jj + 2 v_rj X_rj = (v_jj α + 2 v_rj)(t₁ p + u) + v_jj β p.
-        let on_a = v_jj * leaf.alpha + 2.0 * v_rj;
-        let on_p = on_a * leaf.t1 + v_jj * leaf.beta;
-        if on_p != 0.0 {
-            let rr = map[r].unwrap_or(0);
-            out.entries.push((rr, rr, on_p));
+        let (pa, pb) = (v_jj * leaf.alpha, 2.0 * v_rj);
+        let mut on_a = pa + pb;
+        if on_a.abs() <= CANCEL * (pa.abs() + pb.abs()) {
+            on_a = 0.0;
+        }
+        let (qa, qb) = (on_a * leaf.t1, v_jj * leaf.beta);
+        let rr = map[r].unwrap_or(0);
+        match on_rr.iter_mut().find(|e| e.0 == rr) {
+            Some(e) => {
+                e.1 += qa + qb;
+                e.2 += qa.abs() + qb.abs();
+            }
+            None => on_rr.push((rr, qa + qb, qa.abs() + qb.abs())),
         }
         if on_a != 0.0 {
             lin.push((n_nonneg + l, on_a));
+        }
+    }
+    // Each partner's entry is merged with the matrix's own (r, r) entries, so that a row
+    // proportional to an eliminated equality cancels there too.
+    for (rr, add, size) in on_rr {
+        let own: f64 = out.entries.iter().filter(|e| e.0 == rr && e.1 == rr).map(|e| e.2).sum();
+        let own_size: f64 =
+            out.entries.iter().filter(|e| e.0 == rr && e.1 == rr).map(|e| e.2.abs()).sum();
+        out.entries.retain(|e| !(e.0 == rr && e.1 == rr));
+        let total = own + add;
+        if total.abs() > CANCEL * (size + own_size) {
+            out.entries.push((rr, rr, total));
         }
     }
     out

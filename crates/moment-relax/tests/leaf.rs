@@ -261,3 +261,106 @@ fn non_qualifying_equalities_are_ignored() {
     bad.constraints[0].a_blocks[0] = SymMatrix::zeros(3);
     assert!(LeafElimination::new(&bad).is_none(), "a malformed SDP is not reduced");
 }
+
+/// min −X₀₁ over a 2 × 2 block with X₀₀ = 1 and 3X₁₁ − 0.9X₀₁ = 0 (X₁₁ = 0.3X₀₁), whose
+/// optimum is −0.3 at X₀₁ = 1: with `copy` a second row equal to the equality (as `=` or
+/// `≥`), which after the substitution is zero up to rounding.
+fn with_a_copy(copy: Option<(f64, f64)>, beta_form: bool) -> SdpProblem {
+    let mut p = SdpProblem::new(vec![2], 0, 0);
+    p.c_blocks[0].add_entry(0, 1, -0.5);
+    let mut one = SdpConstraint::new(&[2], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    let row = |lower: f64, upper: f64| {
+        let mut con = SdpConstraint::new(&[2], lower, upper);
+        if beta_form {
+            // X₁₁ = (0.3/0.7)·X₀₀: −0.7X₁₁ + 0.3X₀₀ = 0.
+            con.a_blocks[0].add_entry(1, 1, -0.7);
+            con.a_blocks[0].add_entry(0, 0, 0.3);
+        } else {
+            con.a_blocks[0].add_entry(1, 1, 3.0);
+            con.a_blocks[0].add_entry(0, 1, -0.45);
+        }
+        con
+    };
+    p.constraints.push(row(0.0, 0.0));
+    if let Some((l, u)) = copy {
+        p.constraints.push(row(l, u));
+    }
+    p
+}
+
+/// A row proportional to the eliminated equality must not turn into a constraint of rounding
+/// noise (it once became u = 0 after the row scaling, and the solve reported −0 as optimal
+/// with a dual slack of λmin −0.98).
+#[test]
+fn a_copy_of_the_eliminated_equality_is_harmless() {
+    for (copy, beta_form) in [
+        (None, false),
+        (Some((0.0, 0.0)), false),
+        (Some((0.0, f64::INFINITY)), false),
+        (Some((0.0, 0.0)), true),
+        (Some((f64::NEG_INFINITY, 0.0)), true),
+    ] {
+        let p = with_a_copy(copy, beta_form);
+        agree(&p, &format!("copy {copy:?}, β form {beta_form}")).unwrap();
+        if !beta_form {
+            let v = solve(&p, true).primal_objective;
+            assert!((v + 0.3).abs() < 1e-6, "copy {copy:?}: {v}");
+        }
+    }
+}
+
+/// A row that the substitution turns into 0 = 1 leaves the problem to the solver (here a copy
+/// of X₁₁ = 0.3X₀₁ with right-hand side 1): no elimination, so the same status as without it,
+/// and not an optimum.
+#[test]
+fn a_row_emptied_by_the_substitution_with_a_nonzero_side() {
+    let mut p = with_a_copy(None, false);
+    let mut con = SdpConstraint::new(&[2], 1.0, 1.0);
+    con.a_blocks[0].add_entry(1, 1, 3.0);
+    con.a_blocks[0].add_entry(0, 1, -0.45);
+    p.constraints.push(con);
+    assert!(LeafElimination::new(&p).is_none());
+    let status = solve(&p, true).status;
+    assert_eq!(status, solve(&p, false).status);
+    assert_ne!(status, SdpStatus::Optimal);
+}
+
+/// A huge α (X₁₁ = 1e150·X₀₁) is not eliminated: the substituted coefficients would
+/// overflow.
+#[test]
+fn extreme_ratios_are_left_in_the_block() {
+    let mut p = SdpProblem::new(vec![2], 0, 0);
+    p.c_blocks[0].add_entry(1, 1, 1e200);
+    let mut one = SdpConstraint::new(&[2], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    let mut con = SdpConstraint::new(&[2], 0.0, 0.0);
+    con.a_blocks[0].add_entry(1, 1, 1e-150);
+    con.a_blocks[0].add_entry(0, 1, -0.5);
+    p.constraints.push(con);
+    assert!(LeafElimination::new(&p).is_none());
+}
+
+/// `recover` leaves a solution alone when `original` is not the problem the elimination was
+/// built from (other block sides or linear variables).
+#[test]
+fn recover_checks_the_original_shape() {
+    let p = with_a_copy(None, false);
+    let l = LeafElimination::new(&p).expect("a leaf");
+    let sol = NativeIpm::default().solve(l.problem()).expect("solve");
+    let mut other = p.clone();
+    other.blocks = vec![1];
+    other.c_blocks = vec![SymMatrix::zeros(1)];
+    for con in &mut other.constraints {
+        con.a_blocks = vec![SymMatrix::zeros(1)];
+    }
+    let back = l.recover(&other, sol.clone());
+    assert_eq!(back.x_blocks[0].nrows(), sol.x_blocks[0].nrows(), "returned unchanged");
+    let mut more_lin = p.clone();
+    more_lin.n_nonneg = 3;
+    more_lin.c_lin = vec![0.0; 3];
+    let back = l.recover(&more_lin, sol.clone());
+    assert_eq!(back.x_lin.len(), sol.x_lin.len(), "returned unchanged");
+}

@@ -63,7 +63,10 @@ pub struct IpmSettings {
     /// In [`NativeIpm`]'s solve, first take out of each PSD block the coordinates that
     /// [`crate::LeafElimination`] removes (a binary or ±1 variable that enters only linear
     /// rows of an order-1 relaxation), an exact reformulation whose solution is mapped back.
-    /// [`IpmWorkspace`] ignores it. Default true.
+    /// When a solve with either reduction ends [`SdpStatus::Failed`] or
+    /// [`SdpStatus::Inaccurate`], the original problem is solved as given and the better
+    /// outcome kept (iterations and time of both reported). [`IpmWorkspace`] ignores it.
+    /// Default true.
     pub eliminate_leaves: bool,
 }
 
@@ -175,7 +178,23 @@ impl SdpSolver for NativeIpm {
             (None, Some(l)) => sol = l.recover(problem, sol),
             (None, None) => {}
         }
-        if reduction.is_some() || leaves.is_some() {
+        let reduced = reduction.is_some() || leaves.is_some();
+        if reduced && matches!(sol.status, SdpStatus::Failed | SdpStatus::Inaccurate) {
+            // The reformulations are exact but change the iterates; the original may still
+            // converge where the reduced problem did not.
+            let plain = NativeIpm::new(IpmSettings {
+                eliminate_leaves: false,
+                reduce_range: false,
+                ..self.settings.clone()
+            })
+            .solve(problem)?;
+            let iterations = sol.iterations + plain.iterations;
+            if better(&plain, &sol) {
+                sol = plain;
+            }
+            sol.iterations = iterations;
+        }
+        if reduced {
             // The residuals are the original problem's now: an optimum that misses the
             // tolerances there by more than rounding is reported as such.
             let (res, s) = (sol.residuals, &self.settings);
