@@ -135,41 +135,6 @@ impl SymMatrix {
         s
     }
 
-    /// ‖A‖²_F from the entries and terms, without forming A: with the entries E (repeats
-    /// summed) and terms w_k·sym(a_k b_kᵀ), ‖E‖² + 2Σ_k w_k⟨E, sym_k⟩ + Σ_{k,l} w_k w_l
-    /// ½((a_k·a_l)(b_k·b_l) + (a_k·b_l)(b_k·a_l)).
-    pub fn frobenius_norm2(&self) -> f64 {
-        let mut e: Vec<(usize, usize, f64)> = self.entries.clone();
-        e.sort_unstable_by_key(|&(i, j, _)| (i, j));
-        let mut merged: Vec<(usize, usize, f64)> = Vec::with_capacity(e.len());
-        for (i, j, v) in e {
-            match merged.last_mut() {
-                Some(last) if last.0 == i && last.1 == j => last.2 += v,
-                _ => merged.push((i, j, v)),
-            }
-        }
-        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
-        let mut s: f64 =
-            merged.iter().map(|&(i, j, v)| if i == j { v * v } else { 2.0 * v * v }).sum();
-        for (k, t) in self.low_rank.iter().enumerate() {
-            let (a, b, w) = (&t.a, &t.b, t.weight);
-            let cross: f64 = merged
-                .iter()
-                .map(
-                    |&(i, j, v)| {
-                        if i == j { v * a[i] * b[i] } else { v * (a[i] * b[j] + a[j] * b[i]) }
-                    },
-                )
-                .sum();
-            s += 2.0 * w * cross;
-            for u in &self.low_rank[k..] {
-                let g = 0.5 * (dot(a, &u.a) * dot(b, &u.b) + dot(a, &u.b) * dot(b, &u.a));
-                s += if std::ptr::eq(t, u) { w * w * g } else { 2.0 * w * u.weight * g };
-            }
-        }
-        s.max(0.0)
-    }
-
     /// `field` names the matrix in an error; it is only called then.
     pub(crate) fn validate(
         &self,
@@ -417,38 +382,49 @@ impl SdpProblem {
 mod tests {
     use super::SymMatrix;
 
-    /// The norm from entries and terms equals the dense matrix's, with repeated entries,
-    /// diagonal and off-diagonal entries and several terms.
+    /// add_scaled_to and dot against the matrix written out entry by entry, on factors with
+    /// zeros (unit vectors, sparse and dense ones).
     #[test]
-    fn frobenius_norm_matches_the_dense_matrix() {
-        let mut seed = 7_u64;
+    fn sparse_products_match_the_entrywise_matrix() {
+        let mut seed = 11_u64;
         let mut next = move || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
-        for case in 0..50 {
-            let n = 1 + case % 6;
+        for case in 0..40 {
+            let n = 1 + case % 7;
             let mut a = SymMatrix::zeros(n);
-            for _ in 0..case % 5 {
-                let (i, j) = (((next() + 1.0) * 0.5 * n as f64) as usize % n, case % n);
-                a.add_entry(i, j, next());
-                a.add_entry(i, j, next());
+            let mut reference = faer::Mat::<f64>::zeros(n, n);
+            for _ in 0..1 + case % 3 {
+                let keep = |x: f64, k: usize| if (k + case).is_multiple_of(3) { 0.0 } else { x };
+                let u: Vec<f64> = (0..n).map(|k| keep(next(), k)).collect();
+                let v: Vec<f64> = (0..n).map(|k| keep(next(), k + 1)).collect();
+                let w = next();
+                for i in 0..n {
+                    for j in 0..n {
+                        reference[(i, j)] += 0.5 * w * (u[i] * v[j] + v[i] * u[j]);
+                    }
+                }
+                a.add_outer(w, u, v);
             }
-            for _ in 0..case % 3 {
-                let u: Vec<f64> = (0..n).map(|_| next()).collect();
-                let v: Vec<f64> = (0..n).map(|_| next()).collect();
-                a.add_outer(next(), u, v);
+            let (i, j) = (case % n, (case / 2) % n);
+            let e = next();
+            a.add_entry(i, j, e);
+            reference[(i, j)] += e;
+            if i != j {
+                reference[(j, i)] += e;
             }
-            let d = a.to_dense();
-            let dense: f64 = (0..n)
-                .flat_map(|j| (0..n).map(move |i| (i, j)))
-                .map(|(i, j)| d[(i, j)].powi(2))
-                .sum();
-            let fast = a.frobenius_norm2();
-            assert!(
-                (fast - dense).abs() <= 1e-12 * (1.0 + dense),
-                "case {case}: {fast} vs {dense}"
-            );
+            let x = faer::Mat::<f64>::from_fn(n, n, |p, q| 1.0 / (1.0 + p as f64 + q as f64));
+            let mut m = faer::Mat::<f64>::zeros(n + 1, n + 1);
+            a.add_scaled_to(&mut m, -2.0);
+            let mut want = 0.0;
+            for q in 0..n {
+                for p in 0..n {
+                    assert!((m[(p, q)] + 2.0 * reference[(p, q)]).abs() < 1e-12, "case {case}");
+                    want += reference[(p, q)] * x[(p, q)];
+                }
+            }
+            assert!((a.dot(&x) - want).abs() < 1e-12, "case {case}: {} vs {want}", a.dot(&x));
         }
     }
 }

@@ -208,8 +208,23 @@ fn push_matrix(a: &SymMatrix, block: usize, dict: &mut DictBuilder, out: &mut Ve
     }
 }
 
-fn frob2_of(a: &SymMatrix) -> f64 {
-    a.frobenius_norm2()
+/// ‖A‖²_F, with A added into `scratch` (zero on entry and on return, side ≥ A's) rather than
+/// into a fresh dense matrix: the same sums in the same order as before, without an
+/// allocation per row.
+fn frob2_of(a: &SymMatrix, scratch: &mut Mat<f64>) -> f64 {
+    if a.is_empty() {
+        return 0.0;
+    }
+    let n = a.dim;
+    a.add_scaled_to(scratch, 1.0);
+    let mut s = 0.0;
+    for j in 0..n {
+        for v in &mut scratch.col_as_slice_mut(j)[..n] {
+            s += *v * *v;
+            *v = 0.0;
+        }
+    }
+    s
 }
 
 impl Model {
@@ -230,6 +245,8 @@ impl Model {
         }
 
         let nn = p.n_nonneg;
+        let side = p.blocks.iter().copied().max().unwrap_or(0);
+        let mut norm_scratch = Mat::<f64>::zeros(side, side);
         let mut raw_rows: Vec<RawRow> = Vec::new();
         let mut lp_extra: Vec<(usize, f64)> = Vec::new(); // slack column: (row, coefficient)
         let mut trivially_infeasible = false;
@@ -239,7 +256,8 @@ impl Model {
             if !lo && !hi {
                 continue;
             }
-            let block_n2: Vec<f64> = con.a_blocks.iter().map(frob2_of).collect();
+            let block_n2: Vec<f64> =
+                con.a_blocks.iter().map(|a| frob2_of(a, &mut norm_scratch)).collect();
             let mut n2: f64 = block_n2.iter().sum();
             n2 += con.a_lin.iter().map(|(_, v)| v * v).sum::<f64>();
             if n2 == 0.0 {
