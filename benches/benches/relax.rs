@@ -4,10 +4,13 @@
 //! and of clarabel on the same SDPs when built with the `clarabel` feature. Iteration counts
 //! and the objectives are printed before each group.
 //!
-//! Each group also times the native method with its range reduction off (`native-whole`,
-//! `IpmSettings::reduce_range = false`: the rows see only 17 of the 25 directions of [1, δ]),
-//! and the Proposition 2 group the native method behind the chordal decomposition
-//! (`ChordalSolver`), which splits its side-35 block into [1, δ] and small [1, s] blocks.
+//! The native method's defaults take the binaries s out of Proposition 2's block (the leaf
+//! elimination, 35 → 25) and reduce both blocks to the 17 directions of [1, δ] the rows see
+//! (the range reduction). Each group also times, in the same run, the defaults before the
+//! leaf elimination (`native-previous`: objective scaled, no leaves, no retry) and the problem
+//! as given (`native-whole`: neither reduction), and the Proposition 2 group the native
+//! method behind the chordal decomposition (`ChordalSolver`), which splits its side-35 block
+//! into [1, δ] and small [1, s] blocks.
 //!
 //! `cargo bench -p c3-benches --bench relax` (native only)
 //! `cargo bench -p c3-benches --bench relax --features clarabel` (native and clarabel)
@@ -149,9 +152,18 @@ fn bench_solver(
 fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: bool) {
     let mut g = c.benchmark_group(format!("relax_order1_{label}"));
     bench_solver(&mut g, label, "native", &mut NativeIpm::default(), sdps);
-    // The same solver without its range reduction, the baseline of the same run.
-    let mut whole = NativeIpm::new(IpmSettings { reduce_range: false, ..IpmSettings::default() });
-    bench_solver(&mut g, label, "native-whole", &mut whole, sdps);
+    // Baselines of the same run: the defaults before the leaf elimination (objective scaled,
+    // no retry), and the problem as given (neither reduction).
+    let previous = IpmSettings {
+        scale_objective: true,
+        retry_scaled: false,
+        eliminate_leaves: false,
+        ..IpmSettings::default()
+    };
+    bench_solver(&mut g, label, "native-previous", &mut NativeIpm::new(previous), sdps);
+    let whole =
+        IpmSettings { reduce_range: false, eliminate_leaves: false, ..IpmSettings::default() };
+    bench_solver(&mut g, label, "native-whole", &mut NativeIpm::new(whole), sdps);
     if chordal {
         let mut ch = ChordalSolver { inner: NativeIpm::default(), options: Default::default() };
         bench_solver(&mut g, label, "native-chordal", &mut ch, sdps);

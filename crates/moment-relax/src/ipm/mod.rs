@@ -45,9 +45,10 @@ pub struct IpmSettings {
     /// them; without it the start is sized by the row norms). Default true.
     pub scale: bool,
     /// With [`IpmSettings::scale`], also divide the objective by its norm. Default false: on
-    /// the order-1 relaxations of the public pivoting projections it costs iterations (20.6
-    /// against 15.5 per solve for Proposition 1), and the convergence tests are relative to
-    /// the objective's size either way.
+    /// the order-1 relaxations of the 60 public pivoting projections, with both reductions, it
+    /// costs iterations (21.5 against 16.0 per solve for Proposition 1, 22.9 against 16.7 for
+    /// Proposition 2), and the convergence tests are relative to the objective's size either
+    /// way.
     pub scale_objective: bool,
     /// In [`NativeIpm`]'s solve, when the first attempt ends [`SdpStatus::Failed`] or
     /// [`SdpStatus::Inaccurate`], solve again with [`IpmSettings::scale`] flipped and keep the
