@@ -41,8 +41,6 @@ const RANK_IN: f64 = 1e-6;
 const RANK_OUT: f64 = 1e-11;
 /// Every row must lie in the R found, checked directly: ‖AᵢN‖_F ≤ this · ‖Aᵢ‖_F.
 const ROW_OUT: f64 = 1e-12;
-/// Projected factor entries below this fraction of the factor's largest are round-off.
-const FACTOR_DROP: f64 = 1e-15;
 /// C_NN must be positive definite: its smallest eigenvalue above this fraction of ‖C‖_max.
 const DEFINITE: f64 = 1e-10;
 
@@ -216,9 +214,69 @@ impl RangeReduction {
     }
 }
 
-/// ‖v‖₂.
+/// ‖v‖₂, scaled by the largest entry first so that neither huge nor tiny entries overflow or
+/// underflow when squared.
 fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    let big = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * v.iter().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
+}
+
+/// ‖M‖_F, scaled like [`norm`].
+fn mat_norm(m: &Mat<f64>) -> f64 {
+    let cols = || (0..m.ncols()).flat_map(|j| m.col_as_slice(j).iter());
+    let big = cols().fold(0.0_f64, |acc, x| acc.max(x.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * cols().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
+}
+
+/// ‖A‖_F of the matrix itself (its terms may cancel) from the entries E (repeats summed) and
+/// terms w_k·sym(a_k b_kᵀ): ‖E‖² + 2Σ_k w_k⟨E, sym_k⟩ + Σ_{k,l} w_k w_l ½((a_k·a_l)(b_k·b_l) +
+/// (a_k·b_l)(b_k·a_l)), factors scaled by their largest entries against overflow. Rounding can
+/// only make a cancelling row look smaller, which makes the row check stricter.
+fn frobenius_norm(a: &SymMatrix) -> f64 {
+    let mut e = a.entries.clone();
+    e.sort_unstable_by_key(|&(i, j, _)| (i, j));
+    let mut merged: Vec<(usize, usize, f64)> = Vec::with_capacity(e.len());
+    for (i, j, v) in e {
+        match merged.last_mut() {
+            Some(last) if last.0 == i && last.1 == j => last.2 += v,
+            _ => merged.push((i, j, v)),
+        }
+    }
+    // Each term as (scaled a, scaled b, weight × both scales).
+    let terms: Vec<(Vec<f64>, Vec<f64>, f64)> = a
+        .low_rank
+        .iter()
+        .filter_map(|t| {
+            let (sa, sb) = (norm(&t.a), norm(&t.b));
+            (sa > 0.0 && sb > 0.0 && t.weight != 0.0).then(|| {
+                let f = |v: &[f64], s: f64| v.iter().map(|x| x / s).collect::<Vec<f64>>();
+                (f(&t.a, sa), f(&t.b, sb), t.weight * sa * sb)
+            })
+        })
+        .collect();
+    let mut s: f64 = merged.iter().map(|&(i, j, v)| if i == j { v * v } else { 2.0 * v * v }).sum();
+    for (k, (ak, bk, wk)) in terms.iter().enumerate() {
+        let cross: f64 = merged
+            .iter()
+            .map(
+                |&(i, j, v)| {
+                    if i == j { v * ak[i] * bk[i] } else { v * (ak[i] * bk[j] + ak[j] * bk[i]) }
+                },
+            )
+            .sum();
+        s += 2.0 * wk * cross;
+        for (l, (al, bl, wl)) in terms.iter().enumerate().skip(k) {
+            let g = 0.5 * (dot(ak, al) * dot(bk, bl) + dot(ak, bl) * dot(bk, al));
+            s += if l == k { wk * wk * g } else { 2.0 * wk * wl * g };
+        }
+    }
+    s.max(0.0).sqrt()
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -299,17 +357,23 @@ fn reduce_block(
             for (c, &j) in rest.iter().enumerate() {
                 r[c] = f[j];
             }
-            let f_norm = norm(f);
-            if r.iter().all(|v| *v == 0.0) {
+            // Relative to the factor's part off the unit coordinates: however small that part
+            // is next to the rest of the factor, a new direction in it belongs to R.
+            let r_norm = norm(&r);
+            if r_norm == 0.0 {
                 continue;
             }
             orthogonalize(&mut r, &dirs);
-            let rho = norm(&r) / f_norm;
+            let rho = norm(&r) / r_norm;
             if rho > RANK_IN {
                 let s = 1.0 / norm(&r);
                 dirs.push(r.iter().map(|v| v * s).collect());
-            } else if rho > RANK_OUT {
-                return None;
+            } else {
+                // In R, unclear to rounding, or not finite (NaN fails both tests).
+                let in_r = rho <= RANK_OUT;
+                if !in_r {
+                    return None;
+                }
             }
         }
     }
@@ -381,8 +445,29 @@ fn reduce_block(
     };
     // S = C_TT + C_TN K.
     let s_full = &c_tt + c_nt.transpose() * &kmat;
-    let s = SymMatrix::from_dense(&s_full, 1e-15 * cmax);
+    // An entry of S is dropped only at the round-off of its own terms, |S_ij| ≤ 1e-15
+    // (|C_TT|_ij + (|C_TN||K|)_ij): a tolerance relative to C's largest entry deleted genuine
+    // coefficients of widely scaled objectives.
+    let abs = |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)].abs());
+    let scale = abs(&c_tt) + abs(&c_nt).transpose() * abs(&kmat);
+    let s = {
+        let mut s = SymMatrix::zeros(k);
+        for j in 0..k {
+            for i in 0..=j {
+                let v = 0.5 * (s_full[(i, j)] + s_full[(j, i)]);
+                if v.abs() > 1e-15 * scale[(i, j)].max(scale[(j, i)]) {
+                    s.entries.push((i, j, v));
+                }
+            }
+        }
+        s
+    };
     let lift = &t + &nb * &kmat;
+    let finite =
+        |m: &Mat<f64>| (0..m.ncols()).all(|j| m.col_as_slice(j).iter().all(|v| v.is_finite()));
+    if !finite(&s_full) || !finite(&lift) {
+        return None;
+    }
     // Every row must lie in R: ‖AᵢN‖_F small against ‖Aᵢ‖_F. Entries live on unit
     // coordinates, where N vanishes; a term w·½(abᵀ + baᵀ) gives w·½(a (Nᵀb)ᵀ + b (Nᵀa)ᵀ).
     let project_n = |f: &[f64]| -> Vec<f64> {
@@ -395,8 +480,7 @@ fn reduce_block(
             continue;
         }
         an.fill(0.0);
-        let mut a2: f64 =
-            a.entries.iter().map(|&(i, j, v)| if i == j { v * v } else { 2.0 * v * v }).sum();
+        let a_norm = frobenius_norm(a);
         for term in &a.low_rank {
             let (na, nbv) = (project_n(&term.a), project_n(&term.b));
             let w = 0.5 * term.weight;
@@ -409,11 +493,10 @@ fn reduce_block(
                     an[(i, d)] += term.a[i] * x + term.b[i] * y;
                 }
             }
-            a2 += (term.weight * norm(&term.a) * norm(&term.b)).powi(2);
         }
-        let an2: f64 =
-            (0..out).map(|d| an.col_as_slice(d).iter().map(|v| v * v).sum::<f64>()).sum();
-        if an2.sqrt() > ROW_OUT * a2.sqrt() {
+        let an_norm = mat_norm(&an);
+        let inside = an_norm <= ROW_OUT * a_norm; // false for NaN
+        if !inside {
             return None;
         }
     }
@@ -430,11 +513,13 @@ fn reduce_block(
         for (c, &j) in units.iter().enumerate() {
             v[c] = f[j];
         }
+        // A direction component below 1e-15 of the factor's part off the unit coordinates is
+        // the round-off of a zero inner product (the unit components are exact copies).
+        let f_rest = rest.iter().fold(0.0_f64, |m, &j| m.max(f[j].abs()));
         for (d, q) in dirs.iter().enumerate() {
-            v[nu + d] = rest.iter().zip(q).map(|(&j, x)| f[j] * x).sum();
+            let x: f64 = rest.iter().zip(q).map(|(&j, x)| f[j] * x).sum();
+            v[nu + d] = if x.abs() <= 1e-15 * f_rest { 0.0 } else { x };
         }
-        let drop = FACTOR_DROP * v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        v.iter_mut().filter(|x| x.abs() <= drop).for_each(|x| *x = 0.0);
         v
     };
     let rows: Vec<SymMatrix> = problem
@@ -444,8 +529,10 @@ fn reduce_block(
             let a = &con.a_blocks[b];
             let mut m = SymMatrix::zeros(k);
             for &(i, j, v) in &a.entries {
-                let (p, q) = (unit_pos[i], unit_pos[j]);
-                m.add_entry(p, q, v);
+                // A zero entry marked no unit coordinate; it is dropped.
+                if v != 0.0 {
+                    m.add_entry(unit_pos[i], unit_pos[j], v);
+                }
             }
             for term in &a.low_rank {
                 let (ta, tb) = (project_t(&term.a), project_t(&term.b));

@@ -223,9 +223,9 @@ fn malformed_problems_are_not_reduced_and_solvers_report_them() {
 }
 
 #[test]
-fn a_row_barely_outside_the_seen_subspace_keeps_the_block_whole() {
+fn a_row_barely_outside_a_subspace_keeps_that_direction() {
     // Rows X₀₀ = 1 and ⟨vvᵀ, X⟩ = 1 with v = e₀ + 3e-7·e₁: the rows see e₁, barely. Reducing
-    // to span{e₀} would drop that and report 0.75 for the value 1.
+    // to span{e₀} would drop that and report 0.75 for the value 1; span{e₀, e₁} is exact.
     let mut p = SdpProblem::new(vec![3], 0, 0);
     let mut c = SymMatrix::zeros(3);
     c.add_entry(0, 0, 1.0);
@@ -239,8 +239,77 @@ fn a_row_barely_outside_the_seen_subspace_keeps_the_block_whole() {
     let mut row = SdpConstraint::new(&[3], 1.0, 1.0);
     row.a_blocks[0].add_outer(1.0, v.clone(), v);
     p.constraints = vec![norm, row];
-    assert!(RangeReduction::new(&p).is_none());
+    let red = RangeReduction::new(&p).expect("e₂ is unseen");
+    assert_eq!(red.reduced_blocks(), vec![(0, 3, 2)], "e₁ is kept");
     let (whole, reduced) = (solve(&p, false), solve(&p, true));
     assert!((whole.primal_objective - reduced.primal_objective).abs() < 1e-6);
     assert!((reduced.primal_objective - 1.0).abs() < 1e-5, "{}", reduced.primal_objective);
+}
+
+/// A block with C = I and X₀₀ = 1, for the adversarial cases below.
+fn identity_problem(n: usize) -> SdpProblem {
+    let mut p = SdpProblem::new(vec![n], 0, 0);
+    for i in 0..n {
+        p.c_blocks[0].add_entry(i, i, 1.0);
+    }
+    let mut one = SdpConstraint::new(&[n], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    p
+}
+
+/// Cases a review found (session 7): an explicit zero entry (the reduced row indexed a
+/// coordinate that was not kept and the model panicked), a row of two huge terms that cancel
+/// to a row outside the R read off its factors (reported Infeasible), lopsided factors whose
+/// norms under- and overflow (R lost a direction), and an objective coefficient 1e-16 of C's
+/// largest (dropped from S). Each solves to the unreduced problem's value, or is not reduced.
+#[test]
+fn adversarial_rows_are_reduced_exactly_or_not_at_all() {
+    // Zero entry: X₀₀ ≤ 2 written with an extra (1, 2, 0.0) entry; optimum 1.
+    let mut p = identity_problem(3);
+    let mut row = SdpConstraint::new(&[3], f64::NEG_INFINITY, 2.0);
+    row.a_blocks[0].add_entry(0, 0, 1.0);
+    row.a_blocks[0].add_entry(1, 2, 0.0);
+    p.constraints.push(row);
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!((sol.primal_objective - 1.0).abs() < 1e-6);
+
+    // w·f₂f₂ᵀ − w·f₁f₁ᵀ with f₂ = f₁ + εe₃, w = 1/(2ε): the row X₁₃ + X₂₃ = 1.
+    let eps = 1e-12 * 2f64.sqrt();
+    let f1 = vec![0.0, 1.0, 1.0, 0.0];
+    let f2 = vec![0.0, 1.0, 1.0, eps];
+    let mut p = identity_problem(4);
+    let mut row = SdpConstraint::new(&[4], 1.0, 1.0);
+    row.a_blocks[0].add_outer(0.5 / eps, f2.clone(), f2);
+    row.a_blocks[0].add_outer(-0.5 / eps, f1.clone(), f1);
+    p.constraints.push(row);
+    assert!(RangeReduction::new(&p).is_none(), "the cancelling row keeps the block whole");
+
+    // ½(abᵀ + baᵀ) with a = 1e-200·(0, 1, 1), b = 1e200·(0, 1, 1): X₁₁ + 2X₁₂ + X₂₂ = 1,
+    // optimum 1 + 1/2.
+    let mut p = identity_problem(3);
+    let mut row = SdpConstraint::new(&[3], 1.0, 1.0);
+    row.a_blocks[0].add_outer(1.0, vec![0.0, 1e-200, 1e-200], vec![0.0, 1e200, 1e200]);
+    p.constraints.push(row);
+    let red = RangeReduction::new(&p).expect("reduces");
+    assert_eq!(red.reduced_blocks(), vec![(0, 3, 2)]);
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!((sol.primal_objective - 1.5).abs() < 1e-6, "{}", sol.primal_objective);
+
+    // C = diag(1, 1e16, 1e16), X₁₁ = 0: the coefficient 1 on X₀₀ must survive; optimum 1.
+    let mut p = SdpProblem::new(vec![3], 0, 0);
+    p.c_blocks[0].add_entry(0, 0, 1.0);
+    p.c_blocks[0].add_entry(1, 1, 1e16);
+    p.c_blocks[0].add_entry(2, 2, 1e16);
+    let mut one = SdpConstraint::new(&[3], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    let mut zero = SdpConstraint::new(&[3], 0.0, 0.0);
+    zero.a_blocks[0].add_entry(1, 1, 1.0);
+    p.constraints.push(zero);
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!((sol.primal_objective - 1.0).abs() < 1e-6, "{}", sol.primal_objective);
 }
