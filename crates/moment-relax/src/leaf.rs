@@ -235,10 +235,11 @@ impl LeafElimination {
         let nl = leaves.len();
         let nn = problem.n_nonneg;
         let lin_map = |k: usize| if k < nn { k } else { k + nl };
+        let sides: Vec<usize> = (0..nb)
+            .map(|b| problem.blocks[b] - is_leaf[b].iter().filter(|&&l| l).count())
+            .collect();
         let mut reduced = SdpProblem {
-            blocks: (0..nb)
-                .map(|b| problem.blocks[b] - is_leaf[b].iter().filter(|&&l| l).count())
-                .collect(),
+            blocks: sides.clone(),
             n_nonneg: nn + nl,
             n_free: problem.n_free,
             c_blocks: Vec::with_capacity(nb),
@@ -248,8 +249,7 @@ impl LeafElimination {
         };
         let mut finite = true;
         let mut reduce = |b: usize, m: &SymMatrix, lin: &mut Vec<(usize, f64)>| {
-            let side = reduced_side(problem, &is_leaf, b);
-            let out = reduce_matrix(m, &maps[b], side, &leaves, b, nn, lin);
+            let out = reduce_matrix(m, &maps[b], sides[b], &leaves, b, nn, lin);
             finite &= out.entries.iter().all(|e| e.2.is_finite())
                 && lin.iter().all(|(_, v)| v.is_finite());
             out
@@ -455,10 +455,6 @@ impl LeafElimination {
         }
         s
     }
-}
-
-fn reduced_side(problem: &SdpProblem, is_leaf: &[Vec<bool>], b: usize) -> usize {
-    problem.blocks[b] - is_leaf[b].iter().filter(|&&l| l).count()
 }
 
 /// `m` (block b) without its leaf coordinates: entries and term factors re-indexed, and the
