@@ -214,30 +214,32 @@ impl RangeReduction {
     }
 }
 
-/// ‖v‖₂, scaled by the largest entry first so that neither huge nor tiny entries overflow or
-/// underflow when squared.
-fn norm(v: &[f64]) -> f64 {
-    let big = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+/// The Euclidean norm of `values()` (called twice), scaled by the largest entry first so that
+/// neither huge nor tiny entries overflow or underflow when squared.
+fn scaled_norm<'a, I: Iterator<Item = &'a f64>>(values: impl Fn() -> I) -> f64 {
+    let big = values().fold(0.0_f64, |m, x| m.max(x.abs()));
     if big == 0.0 || !big.is_finite() {
         return big;
     }
-    big * v.iter().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
+    big * values().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
 }
 
-/// ‖M‖_F, scaled like [`norm`].
+/// ‖v‖₂ ([`scaled_norm`]).
+fn norm(v: &[f64]) -> f64 {
+    scaled_norm(|| v.iter())
+}
+
+/// ‖M‖_F ([`scaled_norm`]).
 fn mat_norm(m: &Mat<f64>) -> f64 {
-    let cols = || (0..m.ncols()).flat_map(|j| m.col_as_slice(j).iter());
-    let big = cols().fold(0.0_f64, |acc, x| acc.max(x.abs()));
-    if big == 0.0 || !big.is_finite() {
-        return big;
-    }
-    big * cols().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
+    scaled_norm(|| (0..m.ncols()).flat_map(|j| m.col_as_slice(j).iter()))
 }
 
 /// ‖A‖_F of the matrix itself (its terms may cancel) from the entries E (repeats summed) and
 /// terms w_k·sym(a_k b_kᵀ): ‖E‖² + 2Σ_k w_k⟨E, sym_k⟩ + Σ_{k,l} w_k w_l ½((a_k·a_l)(b_k·b_l) +
-/// (a_k·b_l)(b_k·a_l)), factors scaled by their largest entries against overflow. Rounding can
-/// only make a cancelling row look smaller, which makes the row check stricter.
+/// (a_k·b_l)(b_k·a_l)), factors scaled by their largest entries against overflow. For a row
+/// whose terms cancel, rounding misstates ‖A‖ by up to ≈ √ε times the terms' size, so the row
+/// check ‖AN‖ ≤ 1e-12‖A‖ can at worst accept a part outside R of ≈ 1e-20 of the terms' size,
+/// far below their own rounding.
 fn frobenius_norm(a: &SymMatrix) -> f64 {
     let mut e = a.entries.clone();
     e.sort_unstable_by_key(|&(i, j, _)| (i, j));

@@ -10,6 +10,10 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
+use faer::Mat;
+
+use crate::sdp::{SdpProblem, SymMatrix};
+
 /// A multiply–rotate hasher for the dictionary's keys (bit patterns of f64 vectors): the
 /// default SipHash was a tenth of building the model of a side-17 block with 50 rows.
 #[derive(Default)]
@@ -30,10 +34,6 @@ impl Hasher for BitsHasher {
         self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
 }
-
-use faer::Mat;
-
-use crate::sdp::{SdpProblem, SymMatrix};
 
 /// The factor dictionary of one PSD block.
 pub(crate) struct BlockModel {
