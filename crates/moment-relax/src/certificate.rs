@@ -35,7 +35,7 @@ impl Default for CertifyOptions {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CandidateSource {
-    /// v₁[1:]/v₁[0] for the top eigenvector v₁ of the order-1 moment block.
+    /// `v₁[1:]/v₁[0]` for the top eigenvector v₁ of the order-1 moment block.
     TopEigenvector,
     /// The first moments y_{xᵢ}.
     FirstMoments,

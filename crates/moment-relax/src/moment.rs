@@ -10,7 +10,7 @@ use crate::monomial::Monomial;
 pub struct MomentMatrix {
     /// The basis (graded lexicographic, constant first).
     pub basis: Vec<Monomial>,
-    /// M[a][b] ≈ y_{m_a·m_b}.
+    /// `M[a][b]` ≈ y_{m_a·m_b}.
     pub matrix: Mat<f64>,
 }
 

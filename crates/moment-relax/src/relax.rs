@@ -84,7 +84,7 @@ impl AffineForm {
 pub enum ConstraintOrigin {
     /// X₀₀ = 1.
     Normalization,
-    /// X[a][b] = X[c][d]: two entries of the moment matrix hold the same monomial.
+    /// `X[a][b] = X[c][d]`: two entries of the moment matrix hold the same monomial.
     Consistency {
         /// The monomial.
         monomial: Monomial,
@@ -94,7 +94,7 @@ pub enum ConstraintOrigin {
         /// Which constraint g.
         source: InequalitySource,
     },
-    /// An entry of a localizing block tied to the moments: X_g[a][b] = L(g·m_a·m_b).
+    /// An entry of a localizing block tied to the moments: `X_g[a][b]` = L(g·m_a·m_b).
     Localizing {
         /// The PSD block of this localizing matrix.
         block: usize,
@@ -108,7 +108,7 @@ pub enum ConstraintOrigin {
         /// The multiplier m.
         multiplier: Monomial,
     },
-    /// X_b[a][b'] = the moment of `monomial` held elsewhere (in block 0 or an earlier
+    /// `X_b[a][b']` = the moment of `monomial` held elsewhere (in block 0 or an earlier
     /// partial block): an entry of a block added by [`Relaxation::add_moment_block`].
     PartialMoment {
         /// The partial block.

@@ -25,7 +25,7 @@ pub struct SymOuter {
 
 /// A symmetric matrix Σ entries + Σ_k w_k·½(a_k b_kᵀ + b_k a_kᵀ).
 ///
-/// `entries` holds `(i, j, v)` with `i ≤ j`, meaning A[i][j] = A[j][i] = v (repeats add up).
+/// `entries` holds `(i, j, v)` with `i ≤ j`, meaning `A[i][j] = A[j][i] = v` (repeats add up).
 /// The two parts add up; either may be empty.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SymMatrix {

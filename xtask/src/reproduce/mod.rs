@@ -9,7 +9,7 @@
 //! - [`resume`]: finished runs are loaded, not recomputed;
 //! - [`aggregate`]: runs → mean ± std per (method, σ), with the bound checks;
 //! - [`tables`], [`figures`], [`summary`]: the Markdown tables, PNG/SVG figures,
-//!   `summary.json` and `report.md`; [`reference`]: the report's numbers.
+//!   `summary.json` and `report.md`; `reference`: the report's numbers.
 //!
 //! Output layout (`--out DIR`, default `results/`): `summary.json`, `report.md`,
 //! `table1_sigma0.5.md`, `table2_sigma0.1.md`, `success.md`, `figure2_sdp-lcp_sigma0.5.*`,
