@@ -71,3 +71,54 @@ fn proposition_1_bounds_the_exact_projection_optimum() {
         assert!(cert.lower_bound.unwrap() <= p.exact_objective * (1.0 + 1e-7) + 1e-7);
     }
 }
+
+/// The centering rescue (`IpmSettings::rescue_centering`) replaces a blocked end-game step,
+/// and only the path changes: on the report's hand-built Proposition 1 SDPs (side 25, no
+/// reductions), on the reduced Proposition 2 SDPs and on random SDPs, solves with and without
+/// it reach the same optimum, and the rescue does fire on some of them.
+#[test]
+fn the_centering_rescue_fires_and_keeps_the_optimum() {
+    use moment_relax::{IpmSettings, IpmWorkspace, LeafElimination, RangeReduction};
+    let data = pivot::load();
+    let hand = data.iter().map(pivot::Projection::hand_built);
+    // Proposition 2 as the native solver sees it by default: leaves out, range reduced.
+    let prop2 = data.iter().map(|p| {
+        let sdp = p.prop2();
+        let leafless = LeafElimination::new(&sdp).unwrap().problem().clone();
+        RangeReduction::new(&leafless).unwrap().problem().clone()
+    });
+    let random = (0..60).map(common::random_sdp);
+    let mut fired = 0;
+    for (k, sdp) in hand.chain(prop2).chain(random).enumerate() {
+        let mut sols = Vec::new();
+        for rescue in [true, false] {
+            let settings = IpmSettings { rescue_centering: rescue, ..IpmSettings::default() };
+            let mut ws = IpmWorkspace::new(&sdp, &settings).unwrap();
+            let sol = ws.solve();
+            let steps: Vec<_> = ws.history().iter().filter(|h| h.centering).collect();
+            if rescue {
+                fired += usize::from(!steps.is_empty());
+                assert!(steps.iter().all(|h| h.sigma == 1.0), "problem {k}");
+            } else {
+                assert!(steps.is_empty(), "problem {k}: a centering step without the rescue");
+            }
+            sols.push(sol);
+        }
+        let (on, off) = (&sols[0], &sols[1]);
+        assert!(
+            matches!(on.status, SdpStatus::Optimal | SdpStatus::Inaccurate),
+            "problem {k}: {:?}",
+            on.status
+        );
+        if on.status == SdpStatus::Optimal && off.status == SdpStatus::Optimal {
+            let scale = 1.0 + on.dual_objective.abs() + off.dual_objective.abs();
+            assert!(
+                (on.dual_objective - off.dual_objective).abs() <= 1e-6 * scale,
+                "problem {k}: {} with the rescue, {} without",
+                on.dual_objective,
+                off.dual_objective
+            );
+        }
+    }
+    assert!(fired >= 1, "the rescue never fired");
+}

@@ -284,6 +284,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         retry_scaled: Option<bool>,
         scale_objective: Option<bool>,
         eliminate_leaves: Option<bool>,
+        rescue_centering: Option<bool>,
         #[serde(flatten)]
         rest: IpmSettings,
     }
@@ -294,6 +295,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         retry_scaled: s.retry_scaled.unwrap_or(false),
         scale_objective: s.scale_objective.unwrap_or(true),
         eliminate_leaves: s.eliminate_leaves.unwrap_or(false),
+        rescue_centering: s.rescue_centering.unwrap_or(false),
         ..s.rest
     })
 }
@@ -311,6 +313,7 @@ impl Default for SdpSettings {
                 retry_scaled: false,
                 scale_objective: true,
                 eliminate_leaves: false,
+                rescue_centering: false,
                 ..IpmSettings::default()
             },
             rank_tol: DEFAULT_RANK_TOL,
@@ -366,7 +369,7 @@ impl SdpSettings {
 /// evaluated as is: it is generally **not** complementary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SvdRounding {
-    /// The δ part of v₁/v₁[0].
+    /// The δ part of `v₁/v₁[0]`.
     pub delta: Vec<f64>,
     /// (δ − z)ᵀU(δ − z) there.
     pub objective: f64,

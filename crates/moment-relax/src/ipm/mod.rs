@@ -70,6 +70,17 @@ pub struct IpmSettings {
     /// outcome (iterations and time of every attempt reported). [`IpmWorkspace`] ignores it.
     /// Default true.
     pub eliminate_leaves: bool,
+    /// In the end game (once the best iterate meets the loose tolerances that would make it
+    /// [`SdpStatus::Inaccurate`]), when the predictor–corrector step is shorter than 0.1 in
+    /// the primal or the dual space, replace it by a centering step (σ = 1, no second-order
+    /// term) from the same factorization. On the 60 public Proposition 2 relaxations this
+    /// settles the one whose end game stalled (its primal step fell to 0.005 at a gap of
+    /// 1.4e-8; the retry failed too, and only the unreduced problem, 62 iterations in all,
+    /// finished it) in 20 iterations: 16.1 against 16.9 iterations and 2.08 against 2.23 ms
+    /// per solve. Proposition 1 is unchanged (1.26 ms either way). On the degenerate order-2
+    /// and order-3 test POPs it changes which end games reach 1e-8 (two fewer, one more).
+    /// Default true.
+    pub rescue_centering: bool,
 }
 
 impl Default for IpmSettings {
@@ -85,6 +96,7 @@ impl Default for IpmSettings {
             retry_scaled: true,
             reduce_range: true,
             eliminate_leaves: true,
+            rescue_centering: true,
         }
     }
 }
@@ -303,6 +315,12 @@ impl BlockWork {
 /// Bisection levels of the predictor's step lengths ([`IpmWorkspace::solve`]'s affine step).
 const AFFINE_STEP_LEVELS: usize = 4;
 
+/// Below this corrector step length (primal or dual) [`IpmSettings::rescue_centering`] takes a
+/// centering step instead. Without the end-game condition, 0.05, 0.1, 0.2 and 0.3 gave 2.13,
+/// 2.10, 2.12 and 2.14 ms per solve on the 60 public Proposition 2 relaxations (1.30, 1.29,
+/// 1.33, 1.31 ms on Proposition 1), and it hurt degenerate POPs.
+const RESCUE_STEP: f64 = 0.1;
+
 /// Statistics of one interior-point iteration (scaled internal problem).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IterationInfo {
@@ -322,8 +340,11 @@ pub struct IterationInfo {
     pub step_primal: f64,
     /// Dual step length taken after this point.
     pub step_dual: f64,
-    /// Centering parameter σ of the corrector.
+    /// Centering parameter σ of the step taken (1 for a centering step).
     pub sigma: f64,
+    /// Whether the step taken was [`IpmSettings::rescue_centering`]'s centering step in place
+    /// of a blocked predictor–corrector step.
+    pub centering: bool,
 }
 
 /// The best iterate seen so far (by max(pinf, dinf, gap)): near the end, a nearly singular
@@ -534,8 +555,8 @@ impl IpmWorkspace {
                 break;
             }
             for bw in &mut self.bw {
-                dense::lower_inverse(&bw.lx, &mut bw.lxinv);
-                dense::lower_inverse(&bw.lz, &mut bw.lzinv);
+                dense::lower_inverse(&bw.lx, &mut bw.lxinv, &mut self.scratch);
+                dense::lower_inverse(&bw.lz, &mut bw.lzinv, &mut self.scratch);
                 dense::inverse_from_lower_inverse(&bw.lzinv, &mut bw.g);
             }
             self.grams();
@@ -618,6 +639,7 @@ impl IpmWorkspace {
                     step_primal: 0.0,
                     step_dual: 0.0,
                     sigma: 0.0,
+                    centering: false,
                 });
             }
             if merit < self.best.merit {
@@ -694,11 +716,25 @@ impl IpmWorkspace {
             let gamma = s.step_fraction.max(0.9 + 0.09 * ap.min(ad));
             // Corrector.
             self.direction(sigma * mu, true);
-            let (ap, ad) = self.step_lengths(gamma);
+            let (mut ap, mut ad) = self.step_lengths(gamma);
+            let (mut sigma, mut centering) = (sigma, false);
+            if s.rescue_centering && best_usable && ap.min(ad) < RESCUE_STEP {
+                // Near the end the Mehrotra direction can be blocked (typically by its
+                // second-order term near a face of the cone); a pure centering step from the
+                // same factorization moves back towards the central path instead of crawling
+                // along the face.
+                self.direction(mu, false);
+                // The predictor skips the primal refinement (its direction only steers σ);
+                // a step that is taken needs it, or near the end 𝒜(dX) drifts from rp.
+                self.refine_primal();
+                (ap, ad) = self.step_lengths(gamma);
+                (sigma, centering) = (1.0, true);
+            }
             if let Some(h) = self.history.last_mut() {
                 h.step_primal = ap;
                 h.step_dual = ad;
                 h.sigma = sigma;
+                h.centering = centering;
             }
             if ap < 1e-10 && ad < 1e-10 {
                 stall += 1;

@@ -21,6 +21,7 @@ pub struct Projection {
     #[serde(rename = "U")]
     pub u: Vec<Vec<f64>>,
     pub z: Vec<f64>,
+    pub big_m: f64,
     pub exact_objective: f64,
 }
 
@@ -140,5 +141,50 @@ impl Projection {
             .collect();
         r.add_product_sum(&pairs, 0.0, 0.0).unwrap();
         r
+    }
+
+    /// The report's Proposition 2 through the engine, over (s, δ): binaries s(s − 1) = 0 and
+    /// the big-M rows M s ≥ g(δ) ≥ 0, M(1 − s) ≥ λ ≥ 0 (block side n_λ + n + 1).
+    pub fn prop2(&self) -> SdpProblem {
+        let (nl, nd) = (self.n_lambda, self.n());
+        let n = nl + nd;
+        let m = self.big_m;
+        let d: Vec<Polynomial> =
+            (0..nd).map(|i| Polynomial::var((nl + i) as u16) - self.z[i]).collect();
+        let mut f = Polynomial::zero();
+        for i in 0..nd {
+            for j in 0..nd {
+                if self.u[i][j] != 0.0 {
+                    f = f + self.u[i][j] * &d[i] * &d[j];
+                }
+            }
+        }
+        let mut pop = Pop::new(n, f);
+        for i in 0..nl {
+            let s = Polynomial::var(i as u16);
+            pop = pop.equality(&s * &s - &s);
+        }
+        let mut r = Relaxation::new(&pop, 1).unwrap();
+        let lifted = |c0: f64, s: Option<(usize, f64)>, delta: &[f64]| {
+            let mut v = vec![0.0; n];
+            if let Some((k, a)) = s {
+                v[k] = a;
+            }
+            v[nl..].copy_from_slice(delta);
+            AffineForm::new(c0, v)
+        };
+        for i in 0..nl {
+            let g = self.g_row(i);
+            let neg: Vec<f64> = g.iter().map(|v| -v).collect();
+            let mut e_lam = vec![0.0; nd];
+            e_lam[self.n_x + i] = 1.0;
+            let neg_lam: Vec<f64> = e_lam.iter().map(|v| -v).collect();
+            let inf = f64::INFINITY;
+            r.add_affine_row(&lifted(-self.c[i], Some((i, m)), &neg), 0.0, inf).unwrap();
+            r.add_affine_row(&lifted(self.c[i], None, &g), 0.0, inf).unwrap();
+            r.add_affine_row(&lifted(m, Some((i, -m)), &neg_lam), 0.0, inf).unwrap();
+            r.add_affine_row(&lifted(0.0, None, &e_lam), 0.0, inf).unwrap();
+        }
+        r.sdp().clone()
     }
 }
