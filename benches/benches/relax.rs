@@ -6,8 +6,9 @@
 //!
 //! The native method's defaults take the binaries s out of Proposition 2's block (the leaf
 //! elimination, 35 → 25) and reduce both blocks to the 17 directions of [1, δ] the rows see
-//! (the range reduction). Each group also times, in the same run, the defaults without the
-//! centering rescue (`native-previous`: session 7's defaults) and the problem as given
+//! (the range reduction). Each group also times, in the same run, session 7's defaults
+//! (`native-previous`: no centering rescue, refinement from the first iteration) and the
+//! problem as given
 //! (`native-whole`: neither reduction), and the Proposition 2 group the native
 //! method behind the chordal decomposition (`ChordalSolver`), which splits its side-35 block
 //! into [1, δ] and small [1, s] blocks.
@@ -152,9 +153,10 @@ fn bench_solver(
 fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: bool) {
     let mut g = c.benchmark_group(format!("relax_order1_{label}"));
     bench_solver(&mut g, label, "native", &mut NativeIpm::default(), sdps);
-    // Baselines of the same run: the defaults before the centering rescue (session 7), and
-    // the problem as given (neither reduction).
-    let previous = IpmSettings { rescue_centering: false, ..IpmSettings::default() };
+    // Baselines of the same run: session 7's defaults (no centering rescue, refinement from
+    // the first iteration), and the problem as given (neither reduction).
+    let previous =
+        IpmSettings { rescue_centering: false, refine_below: f64::MAX, ..IpmSettings::default() };
     bench_solver(&mut g, label, "native-previous", &mut NativeIpm::new(previous), sdps);
     let whole =
         IpmSettings { reduce_range: false, eliminate_leaves: false, ..IpmSettings::default() };

@@ -86,6 +86,14 @@ fn malformed_sdps_and_settings_are_errors() {
     let p = SdpProblem::new(vec![2], 0, 0);
     let bad = IpmSettings { tol_gap: -1.0, ..IpmSettings::default() };
     assert!(matches!(NativeIpm::new(bad).solve(&p), Err(RelaxError::Parameter { .. })));
+    for v in [f64::NAN, -1e-9] {
+        let bad = IpmSettings { refine_below: v, ..IpmSettings::default() };
+        let err = NativeIpm::new(bad).solve(&p);
+        assert!(
+            matches!(&err, Err(RelaxError::Parameter { field, .. }) if field == "refine_below"),
+            "{v}: {err:?}"
+        );
+    }
     let mut p = SdpProblem::new(vec![2], 0, 0);
     p.c_blocks[0].add_entry(0, 0, f64::INFINITY);
     assert!(matches!(NativeIpm::default().solve(&p), Err(RelaxError::NonFinite { .. })));

@@ -72,10 +72,11 @@ fn proposition_1_bounds_the_exact_projection_optimum() {
     }
 }
 
-/// The centering rescue (`IpmSettings::rescue_centering`) replaces a blocked end-game step,
-/// and only the path changes: on the report's hand-built Proposition 1 SDPs (side 25, no
-/// reductions), on the reduced Proposition 2 SDPs and on random SDPs, solves with and without
-/// it reach the same optimum, and the rescue does fire on some of them.
+/// Session 8's path settings, the centering rescue (`IpmSettings::rescue_centering`) and the
+/// refinement only near the end (`IpmSettings::refine_below`), change the path and not the
+/// answer: on the report's hand-built Proposition 1 SDPs (side 25, no reductions), on the
+/// reduced Proposition 2 SDPs and on random SDPs, solves with the defaults and with session
+/// 7's settings reach the same optimum, and the rescue does fire on some of them.
 #[test]
 fn the_centering_rescue_fires_and_keeps_the_optimum() {
     use moment_relax::{IpmSettings, IpmWorkspace, LeafElimination, RangeReduction};
@@ -92,7 +93,15 @@ fn the_centering_rescue_fires_and_keeps_the_optimum() {
     for (k, sdp) in hand.chain(prop2).chain(random).enumerate() {
         let mut sols = Vec::new();
         for rescue in [true, false] {
-            let settings = IpmSettings { rescue_centering: rescue, ..IpmSettings::default() };
+            let settings = if rescue {
+                IpmSettings::default()
+            } else {
+                IpmSettings {
+                    rescue_centering: false,
+                    refine_below: f64::MAX,
+                    ..IpmSettings::default()
+                }
+            };
             let mut ws = IpmWorkspace::new(&sdp, &settings).unwrap();
             let sol = ws.solve();
             let steps: Vec<_> = ws.history().iter().filter(|h| h.centering).collect();

@@ -285,6 +285,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         scale_objective: Option<bool>,
         eliminate_leaves: Option<bool>,
         rescue_centering: Option<bool>,
+        refine_below: Option<f64>,
         #[serde(flatten)]
         rest: IpmSettings,
     }
@@ -296,6 +297,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         scale_objective: s.scale_objective.unwrap_or(true),
         eliminate_leaves: s.eliminate_leaves.unwrap_or(false),
         rescue_centering: s.rescue_centering.unwrap_or(false),
+        refine_below: s.refine_below.unwrap_or(f64::MAX),
         ..s.rest
     })
 }
@@ -314,6 +316,7 @@ impl Default for SdpSettings {
                 scale_objective: true,
                 eliminate_leaves: false,
                 rescue_centering: false,
+                refine_below: f64::MAX,
                 ..IpmSettings::default()
             },
             rank_tol: DEFAULT_RANK_TOL,

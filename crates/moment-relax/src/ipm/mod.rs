@@ -81,6 +81,14 @@ pub struct IpmSettings {
     /// and order-3 test POPs it changes which end games reach 1e-8 (two fewer, one more).
     /// Default true.
     pub rescue_centering: bool,
+    /// The Schur-complement solves get two steps of iterative refinement once the relative
+    /// gap or the relative primal infeasibility is at most this (`f64::MAX` refines from the
+    /// first iteration, as before session 8). Far from the optimum the Schur complement is
+    /// well conditioned and a direction's rounding does not matter. Default 1e-6: on the 60
+    /// public pivoting relaxations 1.23 against 1.25 ms per solve (Proposition 1) and 1.99
+    /// against 2.05 ms (Proposition 2), iterations 15.9 and 16.1 either way; 1e-3 and
+    /// 1e-4 changed the end game of the degenerate order-2 MaxCut of K4 (its bound 5e-7 low).
+    pub refine_below: f64,
 }
 
 impl Default for IpmSettings {
@@ -97,6 +105,7 @@ impl Default for IpmSettings {
             reduce_range: true,
             eliminate_leaves: true,
             rescue_centering: true,
+            refine_below: 1e-6,
         }
     }
 }
@@ -106,8 +115,8 @@ impl IpmSettings {
         self.scale && self.scale_objective
     }
 
-    /// Checks that tolerances are positive and finite, the step fraction is in (0, 1) and
-    /// `max_iter ≥ 1`.
+    /// Checks that tolerances are positive and finite, `refine_below` is not negative or NaN,
+    /// the step fraction is in (0, 1) and `max_iter ≥ 1`.
     pub fn validate(&self) -> Result<(), RelaxError> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -128,6 +137,13 @@ impl IpmSettings {
                 field: "step_fraction".into(),
                 value: self.step_fraction,
                 why: "must be in (0, 1)",
+            });
+        }
+        if self.refine_below.is_nan() || self.refine_below < 0.0 {
+            return Err(RelaxError::Parameter {
+                field: "refine_below".into(),
+                value: self.refine_below,
+                why: "must be nonnegative (a huge value refines from the first iteration)",
             });
         }
         if self.max_iter == 0 {
@@ -315,6 +331,9 @@ impl BlockWork {
 /// Bisection levels of the predictor's step lengths ([`IpmWorkspace::solve`]'s affine step).
 const AFFINE_STEP_LEVELS: usize = 4;
 
+/// Iterative-refinement steps of each Schur solve (from [`IpmSettings::refine_below`] on).
+const KKT_REFINE_STEPS: usize = 2;
+
 /// Below this corrector step length (primal or dual) [`IpmSettings::rescue_centering`] takes a
 /// centering step instead. Without the end-game condition, 0.05, 0.1, 0.2 and 0.3 gave 2.13,
 /// 2.10, 2.12 and 2.14 ms per solve on the 60 public Proposition 2 relaxations (1.30, 1.29,
@@ -378,6 +397,7 @@ pub struct IpmWorkspace {
     dxl: Vec<f64>,
     dzl: Vec<f64>,
     dxla: Vec<f64>,
+    refine_steps: usize,
     dzla: Vec<f64>,
     rdl: Vec<f64>,
     xf: Vec<f64>,
@@ -438,6 +458,7 @@ impl IpmWorkspace {
             dxl: vec![0.0; nl],
             dzl: vec![0.0; nl],
             dxla: vec![0.0; nl],
+            refine_steps: KKT_REFINE_STEPS,
             dzla: vec![0.0; nl],
             rdl: vec![0.0; nl],
             xf: vec![0.0; nf],
@@ -683,6 +704,10 @@ impl IpmWorkspace {
                 break;
             }
             iter += 1;
+            // Far from the optimum M is well conditioned and a direction's rounding is
+            // irrelevant; the refinement steps start once the end is near.
+            let near = gap <= s.refine_below || pinf <= s.refine_below;
+            self.refine_steps = if near { KKT_REFINE_STEPS } else { 0 };
 
             // Schur complement and its factorization.
             if !self.assemble_and_factor() {
@@ -1148,7 +1173,7 @@ impl IpmWorkspace {
         );
         let rnorm =
             self.kkt_r.iter().chain(&self.rf).map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
-        for _ in 0..2 {
+        for _ in 0..self.refine_steps {
             // res = r − M dy − B_f dx_f,  res_f = r_f − B_fᵀ dy.
             flat::sym_lower_matvec(&self.schur_raw, m, &self.dy, &mut self.kkt_res);
             for i in 0..m {
