@@ -208,23 +208,52 @@ fn push_matrix(a: &SymMatrix, block: usize, dict: &mut DictBuilder, out: &mut Ve
     }
 }
 
-/// ‖A‖²_F, with A added into `scratch` (zero on entry and on return, side ≥ A's) rather than
-/// into a fresh dense matrix: the same sums in the same order as before, without an
-/// allocation per row.
-fn frob2_of(a: &SymMatrix, scratch: &mut Mat<f64>) -> f64 {
+/// ‖A‖²_F, with A added into `scratch.dense` (zero on entry and on return, side ≥ A's)
+/// rather than into a fresh dense matrix, and summed over the rows and columns A touches
+/// only: the same nonzero squares in the same order as a sum over the whole matrix (the
+/// skipped entries are exact zeros), without an allocation per row or n² work for a row that
+/// touches a few coordinates.
+fn frob2_of(a: &SymMatrix, scratch: &mut NormScratch) -> f64 {
     if a.is_empty() {
         return 0.0;
     }
     let n = a.dim;
-    a.add_scaled_to(scratch, 1.0);
+    let NormScratch { dense, touched, support } = scratch;
+    for &(i, j, _) in &a.entries {
+        touched[i] = true;
+        touched[j] = true;
+    }
+    for t in &a.low_rank {
+        for (k, (x, y)) in t.a.iter().zip(&t.b).enumerate() {
+            if *x != 0.0 || *y != 0.0 {
+                touched[k] = true;
+            }
+        }
+    }
+    support.clear();
+    for (k, flag) in touched[..n].iter_mut().enumerate() {
+        if *flag {
+            support.push(k);
+            *flag = false;
+        }
+    }
+    a.add_scaled_to(dense, 1.0);
     let mut s = 0.0;
-    for j in 0..n {
-        for v in &mut scratch.col_as_slice_mut(j)[..n] {
-            s += *v * *v;
-            *v = 0.0;
+    for &j in support.iter() {
+        let col = dense.col_as_slice_mut(j);
+        for &i in support.iter() {
+            s += col[i] * col[i];
+            col[i] = 0.0;
         }
     }
     s
+}
+
+/// Work space of [`frob2_of`].
+struct NormScratch {
+    dense: Mat<f64>,
+    touched: Vec<bool>,
+    support: Vec<usize>,
 }
 
 impl Model {
@@ -246,7 +275,11 @@ impl Model {
 
         let nn = p.n_nonneg;
         let side = p.blocks.iter().copied().max().unwrap_or(0);
-        let mut norm_scratch = Mat::<f64>::zeros(side, side);
+        let mut norm_scratch = NormScratch {
+            dense: Mat::<f64>::zeros(side, side),
+            touched: vec![false; side],
+            support: Vec::with_capacity(side),
+        };
         let mut raw_rows: Vec<RawRow> = Vec::new();
         let mut lp_extra: Vec<(usize, f64)> = Vec::new(); // slack column: (row, coefficient)
         let mut trivially_infeasible = false;
