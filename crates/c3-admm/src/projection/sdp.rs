@@ -223,9 +223,12 @@ pub struct SdpSettings {
     /// (`docs/sdp-projections.md`); and `reduce_range = false`: `sdp-lcp` and `sdp-miqp` are
     /// already solved in their complementarity coordinates ([`Self::reduce`]), and `sdp-tight`
     /// with it took 6.1 instead of 4.9 ms per public pivoting projection (24.0 instead of
-    /// 26.0 iterations, but the reduction of its ~150 rows costs more than it saves). A
-    /// file's `ipm` section starts from this default too: a missing `scale` or
-    /// `reduce_range` reads as false.
+    /// 26.0 iterations, but the reduction of its ~150 rows costs more than it saves). The
+    /// later moment-relax defaults are pinned to their earlier behaviour as well (no retry,
+    /// no leaf elimination, objective scaled, no centering rescue, refinement from the first
+    /// iteration: `refine_below = f64::MAX`), so that `docs/sdp-projections.md`'s figures stay
+    /// the ones this code computes. A file's `ipm` section starts from this default too: a
+    /// missing field keeps these values.
     #[serde(deserialize_with = "ipm_from_file")]
     pub ipm: IpmSettings,
     /// Eigenvalues above `rank_tol · λ₁` count toward the rank. Default
