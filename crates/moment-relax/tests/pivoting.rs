@@ -74,9 +74,10 @@ fn proposition_1_bounds_the_exact_projection_optimum() {
 
 /// Session 8's path settings, the centering rescue (`IpmSettings::rescue_centering`) and the
 /// refinement only near the end (`IpmSettings::refine_below`), change the path and not the
-/// answer: on the report's hand-built Proposition 1 SDPs (side 25, no reductions), on the
-/// reduced Proposition 2 SDPs and on random SDPs, solves with the defaults and with session
-/// 7's settings reach the same optimum, and the rescue does fire on some of them.
+/// answer. On the report's hand-built Proposition 1 SDPs (side 25, no reductions) and on the
+/// reduced Proposition 2 SDPs, the workspace with the defaults reaches the tolerances on every
+/// one (no retry behind it), with the optimum of session 7's settings; random SDPs agree too.
+/// The rescue fires on some of them, and only where its step is the longer one.
 #[test]
 fn the_centering_rescue_fires_and_keeps_the_optimum() {
     use moment_relax::{IpmSettings, IpmWorkspace, LeafElimination, RangeReduction};
@@ -88,42 +89,30 @@ fn the_centering_rescue_fires_and_keeps_the_optimum() {
         let leafless = LeafElimination::new(&sdp).unwrap().problem().clone();
         RangeReduction::new(&leafless).unwrap().problem().clone()
     });
-    let random = (0..60).map(common::random_sdp);
+    let public = hand.chain(prop2).map(|p| (p, true));
+    let random = (0..60).map(|seed| (common::random_sdp(seed), false));
+    let session7 =
+        IpmSettings { rescue_centering: false, refine_below: f64::MAX, ..IpmSettings::default() };
     let mut fired = 0;
-    for (k, sdp) in hand.chain(prop2).chain(random).enumerate() {
-        let mut sols = Vec::new();
-        for rescue in [true, false] {
-            let settings = if rescue {
-                IpmSettings::default()
-            } else {
-                IpmSettings {
-                    rescue_centering: false,
-                    refine_below: f64::MAX,
-                    ..IpmSettings::default()
-                }
-            };
-            let mut ws = IpmWorkspace::new(&sdp, &settings).unwrap();
-            let sol = ws.solve();
-            let steps: Vec<_> = ws.history().iter().filter(|h| h.centering).collect();
-            if rescue {
-                fired += usize::from(!steps.is_empty());
-                assert!(steps.iter().all(|h| h.sigma == 1.0), "problem {k}");
-            } else {
-                assert!(steps.is_empty(), "problem {k}: a centering step without the rescue");
-            }
-            sols.push(sol);
+    for (k, (sdp, must_converge)) in public.chain(random).enumerate() {
+        let mut ws = IpmWorkspace::new(&sdp, &IpmSettings::default()).unwrap();
+        let on = ws.solve();
+        let steps: Vec<_> = ws.history().iter().filter(|h| h.centering).collect();
+        fired += usize::from(!steps.is_empty());
+        assert!(steps.iter().all(|h| h.sigma == 1.0), "problem {k}");
+        if must_converge || !steps.is_empty() {
+            assert_eq!(on.status, SdpStatus::Optimal, "problem {k}: {:?}", on.residuals);
+        } else {
+            assert!(matches!(on.status, SdpStatus::Optimal | SdpStatus::Inaccurate), "{k}");
         }
-        let (on, off) = (&sols[0], &sols[1]);
-        assert!(
-            matches!(on.status, SdpStatus::Optimal | SdpStatus::Inaccurate),
-            "problem {k}: {:?}",
-            on.status
-        );
-        if on.status == SdpStatus::Optimal && off.status == SdpStatus::Optimal {
+        let mut ws = IpmWorkspace::new(&sdp, &session7).unwrap();
+        let off = ws.solve();
+        assert!(ws.history().iter().all(|h| !h.centering), "problem {k}: a rescue when off");
+        if off.status == SdpStatus::Optimal && on.status == SdpStatus::Optimal {
             let scale = 1.0 + on.dual_objective.abs() + off.dual_objective.abs();
             assert!(
                 (on.dual_objective - off.dual_objective).abs() <= 1e-6 * scale,
-                "problem {k}: {} with the rescue, {} without",
+                "problem {k}: {} with the defaults, {} with session 7's settings",
                 on.dual_objective,
                 off.dual_objective
             );

@@ -175,7 +175,9 @@ pub(crate) fn max_step_coarse(
 /// Four columns of L⁻¹ are solved together in `s`'s column buffer, so that each column of L
 /// is read once for the four and the four updates are independent (one column at a time, the
 /// short dependent axpys took 1.6 µs at side 17, the four together 1.1 µs). Every entry sees
-/// the same operations in the same order as in a column-by-column substitution.
+/// the same operations in the same order as in a column-by-column substitution, except that
+/// an update by y = 0 (which that skips) is applied: the values are the same, but a −0 can
+/// come out as +0.
 pub(crate) fn lower_inverse(l: &Mat<f64>, linv: &mut Mat<f64>, s: &mut Scratch) {
     Arch::new().dispatch(LowerInverse { l, linv, buf: &mut s.cols })
 }
@@ -627,6 +629,7 @@ mod tests {
 
     #[test]
     fn lower_inverse_is_the_column_substitution_bit_for_bit() {
+        // Dense factors of positive definite matrices: no exact zeros, so no signed zeros.
         let mut rnd = uniform(29);
         for n in [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 25, 35, 41] {
             let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());

@@ -72,13 +72,13 @@ pub struct IpmSettings {
     pub eliminate_leaves: bool,
     /// In the end game (once the best iterate meets the loose tolerances that would make it
     /// [`SdpStatus::Inaccurate`]), when the predictor–corrector step is shorter than 0.1 in
-    /// the primal or the dual space, replace it by a centering step (σ = 1, no second-order
-    /// term) from the same factorization. On the 60 public Proposition 2 relaxations this
-    /// settles the one whose end game stalled (its primal step fell to 0.005 at a gap of
-    /// 1.4e-8; the retry failed too, and only the unreduced problem, 62 iterations in all,
-    /// finished it) in 20 iterations: 16.1 against 16.9 iterations and 2.08 against 2.23 ms
-    /// per solve. Proposition 1 is unchanged (1.26 ms either way). On the degenerate order-2
-    /// and order-3 test POPs it changes which end games reach 1e-8 (two fewer, one more).
+    /// the primal or the dual space, also compute a centering step (σ = 1, no second-order
+    /// term) from the same factorization and take it if it is longer. On the 60 public
+    /// Proposition 2 relaxations, with session 7's other settings, this settled the one whose
+    /// end game stalled (its primal step fell to 0.005 at a gap of 1.4e-8; the retry failed
+    /// too, and only the unreduced problem, 62 iterations in all, finished it) in 20
+    /// iterations. With [`IpmSettings::refine_below`]'s default it keeps one Proposition 1
+    /// instance at 21 iterations instead of 41 (15.9 against 16.3 per solve over the 60).
     /// Default true.
     pub rescue_centering: bool,
     /// The Schur-complement solves get two steps of iterative refinement once the relative
@@ -397,6 +397,8 @@ pub struct IpmWorkspace {
     dxl: Vec<f64>,
     dzl: Vec<f64>,
     dxla: Vec<f64>,
+    dy_aside: Vec<f64>,
+    dxf_aside: Vec<f64>,
     refine_steps: usize,
     dzla: Vec<f64>,
     rdl: Vec<f64>,
@@ -458,6 +460,8 @@ impl IpmWorkspace {
             dxl: vec![0.0; nl],
             dzl: vec![0.0; nl],
             dxla: vec![0.0; nl],
+            dy_aside: vec![0.0; m],
+            dxf_aside: vec![0.0; nf],
             refine_steps: KKT_REFINE_STEPS,
             dzla: vec![0.0; nl],
             rdl: vec![0.0; nl],
@@ -747,13 +751,20 @@ impl IpmWorkspace {
                 // Near the end the Mehrotra direction can be blocked (typically by its
                 // second-order term near a face of the cone); a pure centering step from the
                 // same factorization moves back towards the central path instead of crawling
-                // along the face.
+                // along the face. The corrector's direction waits in the affine direction's
+                // buffers (no longer needed) and is kept unless the centering step is longer.
+                self.swap_direction_aside();
                 self.direction(mu, false);
                 // The predictor skips the primal refinement (its direction only steers σ);
                 // a step that is taken needs it, or near the end 𝒜(dX) drifts from rp.
                 self.refine_primal();
-                (ap, ad) = self.step_lengths(gamma);
-                (sigma, centering) = (1.0, true);
+                let (cp, cd) = self.step_lengths(gamma);
+                if cp.min(cd) > ap.min(ad) {
+                    (ap, ad) = (cp, cd);
+                    (sigma, centering) = (1.0, true);
+                } else {
+                    self.swap_direction_aside();
+                }
             }
             if let Some(h) = self.history.last_mut() {
                 h.step_primal = ap;
@@ -801,6 +812,19 @@ impl IpmWorkspace {
             status
         };
         self.finish(status, iter, t0)
+    }
+
+    /// Exchanges the current direction (dX, dZ, dy, dx_l, dz_l, dx_f) with the one set aside
+    /// in the affine direction's buffers and two spare vectors.
+    fn swap_direction_aside(&mut self) {
+        for bw in &mut self.bw {
+            std::mem::swap(&mut bw.dx, &mut bw.dxa);
+            std::mem::swap(&mut bw.dz, &mut bw.dza);
+        }
+        std::mem::swap(&mut self.dxl, &mut self.dxla);
+        std::mem::swap(&mut self.dzl, &mut self.dzla);
+        std::mem::swap(&mut self.dy, &mut self.dy_aside);
+        std::mem::swap(&mut self.dxf, &mut self.dxf_aside);
     }
 
     /// Per-iteration statistics of the last [`IpmWorkspace::solve`].
