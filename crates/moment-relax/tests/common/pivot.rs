@@ -109,10 +109,11 @@ impl Projection {
         p
     }
 
-    /// The LCP projection as a POP: (δ − z)ᵀU(δ − z), gᵢ(δ) ≥ 0, λᵢ ≥ 0.
-    pub fn pop(&self) -> Pop {
+    /// (δ − z)ᵀU(δ − z) with δ the variables from index `offset` on.
+    fn objective(&self, offset: usize) -> Polynomial {
         let n = self.n();
-        let d: Vec<Polynomial> = (0..n).map(|i| Polynomial::var(i as u16) - self.z[i]).collect();
+        let d: Vec<Polynomial> =
+            (0..n).map(|i| Polynomial::var((offset + i) as u16) - self.z[i]).collect();
         let mut f = Polynomial::zero();
         for i in 0..n {
             for j in 0..n {
@@ -121,7 +122,13 @@ impl Projection {
                 }
             }
         }
-        let mut pop = Pop::new(n, f);
+        f
+    }
+
+    /// The LCP projection as a POP: (δ − z)ᵀU(δ − z), gᵢ(δ) ≥ 0, λᵢ ≥ 0.
+    pub fn pop(&self) -> Pop {
+        let n = self.n();
+        let mut pop = Pop::new(n, self.objective(0));
         for i in 0..self.n_lambda {
             pop = pop.inequality(Polynomial::affine(self.c[i], &self.g_row(i)));
         }
@@ -149,17 +156,7 @@ impl Projection {
         let (nl, nd) = (self.n_lambda, self.n());
         let n = nl + nd;
         let m = self.big_m;
-        let d: Vec<Polynomial> =
-            (0..nd).map(|i| Polynomial::var((nl + i) as u16) - self.z[i]).collect();
-        let mut f = Polynomial::zero();
-        for i in 0..nd {
-            for j in 0..nd {
-                if self.u[i][j] != 0.0 {
-                    f = f + self.u[i][j] * &d[i] * &d[j];
-                }
-            }
-        }
-        let mut pop = Pop::new(n, f);
+        let mut pop = Pop::new(n, self.objective(nl));
         for i in 0..nl {
             let s = Polynomial::var(i as u16);
             pop = pop.equality(&s * &s - &s);
