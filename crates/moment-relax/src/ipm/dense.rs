@@ -598,7 +598,6 @@ mod tests {
         }
     }
 
-    /// The Cholesky test agrees with the sign of λ_min.
     /// The column-at-a-time substitution that [`lower_inverse`] batches by four.
     fn lower_inverse_by_columns(l: &Mat<f64>) -> Mat<f64> {
         struct ByColumns<'a>(&'a Mat<f64>, &'a mut Mat<f64>);
@@ -658,6 +657,7 @@ mod tests {
         }
     }
 
+    /// The Cholesky test agrees with the sign of λ_min.
     #[test]
     fn positive_definite_test_matches_the_spectrum() {
         let mut rnd = uniform(13);

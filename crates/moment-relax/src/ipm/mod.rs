@@ -334,10 +334,10 @@ const AFFINE_STEP_LEVELS: usize = 4;
 /// Iterative-refinement steps of each Schur solve (from [`IpmSettings::refine_below`] on).
 const KKT_REFINE_STEPS: usize = 2;
 
-/// Below this corrector step length (primal or dual) [`IpmSettings::rescue_centering`] takes a
-/// centering step instead. Without the end-game condition, 0.05, 0.1, 0.2 and 0.3 gave 2.13,
-/// 2.10, 2.12 and 2.14 ms per solve on the 60 public Proposition 2 relaxations (1.30, 1.29,
-/// 1.33, 1.31 ms on Proposition 1), and it hurt degenerate POPs.
+/// Below this corrector step length (primal or dual) [`IpmSettings::rescue_centering`] tries a
+/// centering step. Applied from the first iteration and replacing the corrector outright,
+/// 0.05, 0.1, 0.2 and 0.3 gave 2.13, 2.10, 2.12 and 2.14 ms per solve on the 60 public
+/// Proposition 2 relaxations (1.30, 1.29, 1.33, 1.31 ms on Proposition 1).
 const RESCUE_STEP: f64 = 0.1;
 
 /// Statistics of one interior-point iteration (scaled internal problem).
@@ -397,10 +397,10 @@ pub struct IpmWorkspace {
     dxl: Vec<f64>,
     dzl: Vec<f64>,
     dxla: Vec<f64>,
+    dzla: Vec<f64>,
     dy_aside: Vec<f64>,
     dxf_aside: Vec<f64>,
     refine_steps: usize,
-    dzla: Vec<f64>,
     rdl: Vec<f64>,
     xf: Vec<f64>,
     dxf: Vec<f64>,
@@ -460,10 +460,10 @@ impl IpmWorkspace {
             dxl: vec![0.0; nl],
             dzl: vec![0.0; nl],
             dxla: vec![0.0; nl],
+            dzla: vec![0.0; nl],
             dy_aside: vec![0.0; m],
             dxf_aside: vec![0.0; nf],
             refine_steps: KKT_REFINE_STEPS,
-            dzla: vec![0.0; nl],
             rdl: vec![0.0; nl],
             xf: vec![0.0; nf],
             dxf: vec![0.0; nf],
