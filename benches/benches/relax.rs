@@ -8,10 +8,9 @@
 //! elimination, 35 → 25) and reduce both blocks to the 17 directions of [1, δ] the rows see
 //! (the range reduction). Each group also times, in the same run, session 7's defaults
 //! (`native-previous`: no centering rescue, refinement from the first iteration) and the
-//! problem as given
-//! (`native-whole`: neither reduction), and the Proposition 2 group the native
-//! method behind the chordal decomposition (`ChordalSolver`), which splits its side-35 block
-//! into [1, δ] and small [1, s] blocks.
+//! problem as given (`native-whole`: neither reduction), and the Proposition 2 group the
+//! native method behind the chordal decomposition (`ChordalSolver`), which splits its side-35
+//! block into [1, δ] and small [1, s] blocks.
 //!
 //! `cargo bench -p c3-benches --bench relax` (native only)
 //! `cargo bench -p c3-benches --bench relax --features clarabel` (native and clarabel)
