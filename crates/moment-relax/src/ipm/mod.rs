@@ -77,8 +77,8 @@ pub struct IpmSettings {
     /// Proposition 2 relaxations, with session 7's other settings, this settled the one whose
     /// end game stalled (its primal step fell to 0.005 at a gap of 1.4e-8; the retry failed
     /// too, and only the unreduced problem, 62 iterations in all, finished it) in 20
-    /// iterations. With [`IpmSettings::refine_below`]'s default it keeps one Proposition 1
-    /// instance at 21 iterations instead of 41 (15.9 against 16.3 per solve over the 60).
+    /// iterations. With [`IpmSettings::refine_below`]'s default it solves one Proposition 1
+    /// instance in 18 iterations instead of 41 (15.9 against 16.3 per solve over the 60).
     /// Default true.
     pub rescue_centering: bool,
     /// The Schur-complement solves get two steps of iterative refinement once the relative
