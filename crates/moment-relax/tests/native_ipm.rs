@@ -143,3 +143,23 @@ fn a_block_congruence_solves_the_same_sdp() {
     bad[0] = 0.0;
     assert!(p.scale_block(0, &bad).is_err());
 }
+
+/// An iteration record round-trips through JSON, and one written before the `centering`
+/// field existed still reads (as a predictor–corrector step).
+#[test]
+fn iteration_records_read_with_and_without_the_centering_flag() {
+    use moment_relax::IterationInfo;
+    let old = r#"{"pobj":1.0,"dobj":0.5,"pinf":1e-3,"dinf":1e-4,"gap":0.3,"mu":0.1,
+        "step_primal":0.9,"step_dual":0.8,"sigma":0.2}"#;
+    let info: IterationInfo = serde_json::from_str(old).unwrap();
+    assert!(!info.centering);
+    assert_eq!(info.sigma, 0.2);
+    let p = common::random_sdp(3);
+    let mut ws = moment_relax::IpmWorkspace::new(&p, &Default::default()).unwrap();
+    ws.solve();
+    for h in ws.history() {
+        let back: IterationInfo = serde_json::from_str(&serde_json::to_string(h).unwrap()).unwrap();
+        assert_eq!(&back, h);
+    }
+    assert!(!ws.history().is_empty());
+}

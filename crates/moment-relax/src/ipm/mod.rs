@@ -362,7 +362,8 @@ pub struct IterationInfo {
     /// Centering parameter σ of the step taken (1 for a centering step).
     pub sigma: f64,
     /// Whether the step taken was [`IpmSettings::rescue_centering`]'s centering step in place
-    /// of a blocked predictor–corrector step.
+    /// of a blocked predictor–corrector step (false when read from a record without it).
+    #[serde(default)]
     pub centering: bool,
 }
 
