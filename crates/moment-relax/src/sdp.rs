@@ -91,17 +91,39 @@ impl SymMatrix {
                 m[(j, i)] += alpha * v;
             }
         }
+        let mut buf = [0usize; SUPPORT_ON_STACK];
         for t in &self.low_rank {
             let w = 0.5 * alpha * t.weight;
-            for j in 0..self.dim {
+            // Only rows and columns where a factor is nonzero get anything (the factors of
+            // affine rows are mostly zeros); outside them the full loop would add ±0.
+            let support = support_of(&t.a, &t.b, &mut buf);
+            let mut each = |j: usize, col: &mut [f64]| {
                 let (aj, bj) = (t.a[j], t.b[j]);
-                // A column where both factors vanish gets nothing (rows are mostly sparse).
-                if aj == 0.0 && bj == 0.0 {
-                    continue;
+                match support {
+                    Some(rows) => {
+                        for &i in rows {
+                            col[i] += w * (t.a[i] * bj + t.b[i] * aj);
+                        }
+                    }
+                    None => {
+                        for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
+                            *c += w * (ai * bj + bi * aj);
+                        }
+                    }
                 }
-                let col = &mut m.col_as_slice_mut(j)[..self.dim];
-                for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
-                    *c += w * (ai * bj + bi * aj);
+            };
+            match support {
+                Some(cols) => {
+                    for &j in cols {
+                        each(j, &mut m.col_as_slice_mut(j)[..self.dim]);
+                    }
+                }
+                None => {
+                    for j in 0..self.dim {
+                        if t.a[j] != 0.0 || t.b[j] != 0.0 {
+                            each(j, &mut m.col_as_slice_mut(j)[..self.dim]);
+                        }
+                    }
                 }
             }
         }
@@ -113,17 +135,24 @@ impl SymMatrix {
         for &(i, j, v) in &self.entries {
             s += if i == j { v * x[(i, i)] } else { v * (x[(i, j)] + x[(j, i)]) };
         }
+        let mut buf = [0usize; SUPPORT_ON_STACK];
         for t in &self.low_rank {
-            // ½(aᵀXb + bᵀXa)
+            // ½(aᵀXb + bᵀXa) over the factors' support (the rest of the sums is ±0).
             let mut ab = 0.0;
             let mut ba = 0.0;
-            for i in 0..self.dim {
-                if t.a[i] == 0.0 && t.b[i] == 0.0 {
-                    continue;
+            let support = support_of(&t.a, &t.b, &mut buf);
+            let all: Vec<usize>;
+            let idx: &[usize] = match support {
+                Some(idx) => idx,
+                None => {
+                    all = (0..self.dim).filter(|&i| t.a[i] != 0.0 || t.b[i] != 0.0).collect();
+                    &all
                 }
+            };
+            for &i in idx {
                 let mut xb = 0.0;
                 let mut xa = 0.0;
-                for j in 0..self.dim {
+                for &j in idx {
                     xb += x[(i, j)] * t.b[j];
                     xa += x[(i, j)] * t.a[j];
                 }
@@ -167,12 +196,34 @@ impl SymMatrix {
                 });
             }
             check_finite(|| format!("{}.low_rank[{k}].weight", field()), t.weight)?;
-            for &v in t.a.iter().chain(&t.b) {
-                check_finite(|| format!("{}.low_rank[{k}]", field()), v)?;
+            // One pass without a call per value; the error names the first bad one.
+            if !t.a.iter().chain(&t.b).all(|v| v.is_finite()) {
+                for &v in t.a.iter().chain(&t.b) {
+                    check_finite(|| format!("{}.low_rank[{k}]", field()), v)?;
+                }
             }
         }
         Ok(())
     }
+}
+
+/// Sides up to this keep a factor pair's support on the stack ([`SymMatrix::add_scaled_to`],
+/// [`SymMatrix::dot`]).
+const SUPPORT_ON_STACK: usize = 128;
+
+/// The indices where `a` or `b` is nonzero, in increasing order, when they fit in `buf`.
+fn support_of<'b>(a: &[f64], b: &[f64], buf: &'b mut [usize]) -> Option<&'b [usize]> {
+    if a.len() > buf.len() {
+        return None;
+    }
+    let mut len = 0;
+    for (i, (&x, &y)) in a.iter().zip(b).enumerate() {
+        if x != 0.0 || y != 0.0 {
+            buf[len] = i;
+            len += 1;
+        }
+    }
+    Some(&buf[..len])
 }
 
 /// One constraint l ≤ Σ_b tr(A_b X_b) + a_linᵀ x ≤ u (an equality when l = u).
@@ -383,7 +434,8 @@ mod tests {
     use super::SymMatrix;
 
     /// add_scaled_to and dot against the matrix written out entry by entry, on factors with
-    /// zeros (unit vectors, sparse and dense ones).
+    /// zeros (unit vectors, sparse and dense ones), at small sides and on both sides of the
+    /// one up to which the factors' support is kept on the stack.
     #[test]
     fn sparse_products_match_the_entrywise_matrix() {
         let mut seed = 11_u64;
@@ -391,8 +443,8 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
-        for case in 0..40 {
-            let n = 1 + case % 7;
+        for case in 0..48 {
+            let n = if case < 40 { 1 + case % 7 } else { super::SUPPORT_ON_STACK - 4 + case % 8 };
             let mut a = SymMatrix::zeros(n);
             let mut reference = faer::Mat::<f64>::zeros(n, n);
             for _ in 0..1 + case % 3 {
