@@ -97,7 +97,7 @@ impl SymMatrix {
             // Only rows and columns where a factor is nonzero get anything (the factors of
             // affine rows are mostly zeros); outside them the full loop would add ±0.
             let support = support_of(&t.a, &t.b, &mut buf);
-            let mut each = |j: usize, col: &mut [f64]| {
+            let each = |j: usize, col: &mut [f64]| {
                 let (aj, bj) = (t.a[j], t.b[j]);
                 match support {
                     Some(rows) => {
