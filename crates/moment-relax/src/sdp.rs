@@ -91,39 +91,19 @@ impl SymMatrix {
                 m[(j, i)] += alpha * v;
             }
         }
-        let mut buf = [0usize; SUPPORT_ON_STACK];
         for t in &self.low_rank {
             let w = 0.5 * alpha * t.weight;
-            // Only rows and columns where a factor is nonzero get anything (the factors of
-            // affine rows are mostly zeros); outside them the full loop would add ±0.
-            let support = support_of(&t.a, &t.b, &mut buf);
-            let each = |j: usize, col: &mut [f64]| {
+            for j in 0..self.dim {
                 let (aj, bj) = (t.a[j], t.b[j]);
-                match support {
-                    Some(rows) => {
-                        for &i in rows {
-                            col[i] += w * (t.a[i] * bj + t.b[i] * aj);
-                        }
-                    }
-                    None => {
-                        for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
-                            *c += w * (ai * bj + bi * aj);
-                        }
-                    }
+                // A column where both factors vanish gets nothing (rows are mostly sparse).
+                // Within a column the contiguous full-length loop is faster than one over
+                // the factors' support (criterion: +0.5 % per Proposition 1 solve).
+                if aj == 0.0 && bj == 0.0 {
+                    continue;
                 }
-            };
-            match support {
-                Some(cols) => {
-                    for &j in cols {
-                        each(j, &mut m.col_as_slice_mut(j)[..self.dim]);
-                    }
-                }
-                None => {
-                    for j in 0..self.dim {
-                        if t.a[j] != 0.0 || t.b[j] != 0.0 {
-                            each(j, &mut m.col_as_slice_mut(j)[..self.dim]);
-                        }
-                    }
+                let col = &mut m.col_as_slice_mut(j)[..self.dim];
+                for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
+                    *c += w * (ai * bj + bi * aj);
                 }
             }
         }
@@ -207,8 +187,7 @@ impl SymMatrix {
     }
 }
 
-/// Sides up to this keep a factor pair's support on the stack ([`SymMatrix::add_scaled_to`],
-/// [`SymMatrix::dot`]).
+/// Sides up to this keep a factor pair's support on the stack ([`SymMatrix::dot`]).
 const SUPPORT_ON_STACK: usize = 128;
 
 /// The indices where `a` or `b` is nonzero, in increasing order, when they fit in `buf`.
