@@ -115,17 +115,22 @@ impl SymMatrix {
         for &(i, j, v) in &self.entries {
             s += if i == j { v * x[(i, i)] } else { v * (x[(i, j)] + x[(j, i)]) };
         }
+        if self.low_rank.is_empty() {
+            return s;
+        }
+        let n = self.dim;
         let mut buf = [0usize; SUPPORT_ON_STACK];
         for t in &self.low_rank {
-            // ½(aᵀXb + bᵀXa) over the factors' support (the rest of the sums is ±0).
+            // ½(aᵀXb + bᵀXa) over the factors' support: for a finite X the rest of the sums
+            // is ±0. Factors shorter than the side panic, as the full sums did.
             let mut ab = 0.0;
             let mut ba = 0.0;
-            let support = support_of(&t.a, &t.b, &mut buf);
+            let (fa, fb) = (&t.a[..n], &t.b[..n]);
             let all: Vec<usize>;
-            let idx: &[usize] = match support {
+            let idx: &[usize] = match support_of(fa, fb, &mut buf) {
                 Some(idx) => idx,
                 None => {
-                    all = (0..self.dim).filter(|&i| t.a[i] != 0.0 || t.b[i] != 0.0).collect();
+                    all = (0..n).filter(|&i| fa[i] != 0.0 || fb[i] != 0.0).collect();
                     &all
                 }
             };
@@ -133,11 +138,11 @@ impl SymMatrix {
                 let mut xb = 0.0;
                 let mut xa = 0.0;
                 for &j in idx {
-                    xb += x[(i, j)] * t.b[j];
-                    xa += x[(i, j)] * t.a[j];
+                    xb += x[(i, j)] * fb[j];
+                    xa += x[(i, j)] * fa[j];
                 }
-                ab += t.a[i] * xb;
-                ba += t.b[i] * xa;
+                ab += fa[i] * xb;
+                ba += fb[i] * xa;
             }
             s += 0.5 * t.weight * (ab + ba);
         }
@@ -426,10 +431,18 @@ mod tests {
             let n = if case < 40 { 1 + case % 7 } else { super::SUPPORT_ON_STACK - 4 + case % 8 };
             let mut a = SymMatrix::zeros(n);
             let mut reference = faer::Mat::<f64>::zeros(n, n);
-            for _ in 0..1 + case % 3 {
-                let keep = |x: f64, k: usize| if (k + case).is_multiple_of(3) { 0.0 } else { x };
-                let u: Vec<f64> = (0..n).map(|k| keep(next(), k)).collect();
-                let v: Vec<f64> = (0..n).map(|k| keep(next(), k + 1)).collect();
+            for term in 0..1 + case % 3 {
+                // Zeros in one factor or the other, in both at every fourth coordinate of
+                // the even cases (outside the support), and a unit vector as a second term.
+                let keep = |x: f64, k: usize, shift: usize| {
+                    let both = case % 2 == 0 && k % 4 == 1;
+                    if both || (k + shift + case).is_multiple_of(3) { 0.0 } else { x }
+                };
+                let mut u: Vec<f64> = (0..n).map(|k| keep(next(), k, 0)).collect();
+                let v: Vec<f64> = (0..n).map(|k| keep(next(), k, 1)).collect();
+                if term == 1 {
+                    u = (0..n).map(|k| if k == case % n { 1.0 } else { 0.0 }).collect();
+                }
                 let w = next();
                 for i in 0..n {
                     for j in 0..n {
