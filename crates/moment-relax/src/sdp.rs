@@ -97,7 +97,7 @@ impl SymMatrix {
                 let (aj, bj) = (t.a[j], t.b[j]);
                 // A column where both factors vanish gets nothing (rows are mostly sparse).
                 // Within a column the contiguous full-length loop is faster than one over
-                // the factors' support (criterion: +0.5 % per Proposition 1 solve).
+                // the factors' support (criterion: no faster per Proposition 1 solve).
                 if aj == 0.0 && bj == 0.0 {
                     continue;
                 }
@@ -119,21 +119,21 @@ impl SymMatrix {
             return s;
         }
         let n = self.dim;
-        let mut buf = [0usize; SUPPORT_ON_STACK];
+        let mut stack = [0usize; SUPPORT_ON_STACK];
+        let mut heap = Vec::new();
+        let buf: &mut [usize] = if n <= SUPPORT_ON_STACK {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0);
+            &mut heap
+        };
         for t in &self.low_rank {
             // ½(aᵀXb + bᵀXa) over the factors' support: for a finite X the rest of the sums
             // is ±0. Factors shorter than the side panic, as the full sums did.
             let mut ab = 0.0;
             let mut ba = 0.0;
             let (fa, fb) = (&t.a[..n], &t.b[..n]);
-            let all: Vec<usize>;
-            let idx: &[usize] = match support_of(fa, fb, &mut buf) {
-                Some(idx) => idx,
-                None => {
-                    all = (0..n).filter(|&i| fa[i] != 0.0 || fb[i] != 0.0).collect();
-                    &all
-                }
-            };
+            let idx = support_of(fa, fb, buf);
             for &i in idx {
                 let mut xb = 0.0;
                 let mut xa = 0.0;
@@ -192,14 +192,13 @@ impl SymMatrix {
     }
 }
 
-/// Sides up to this keep a factor pair's support on the stack ([`SymMatrix::dot`]).
+/// Sides up to this keep a factor pair's support on the stack ([`SymMatrix::dot`]); larger
+/// ones allocate it once per call.
 const SUPPORT_ON_STACK: usize = 128;
 
-/// The indices where `a` or `b` is nonzero, in increasing order, when they fit in `buf`.
-fn support_of<'b>(a: &[f64], b: &[f64], buf: &'b mut [usize]) -> Option<&'b [usize]> {
-    if a.len() > buf.len() {
-        return None;
-    }
+/// The indices where `a` or `b` is nonzero, in increasing order, written into `buf` (as long
+/// as `a`).
+fn support_of<'b>(a: &[f64], b: &[f64], buf: &'b mut [usize]) -> &'b [usize] {
     let mut len = 0;
     for (i, (&x, &y)) in a.iter().zip(b).enumerate() {
         if x != 0.0 || y != 0.0 {
@@ -207,7 +206,7 @@ fn support_of<'b>(a: &[f64], b: &[f64], buf: &'b mut [usize]) -> Option<&'b [usi
             len += 1;
         }
     }
-    Some(&buf[..len])
+    &buf[..len]
 }
 
 /// One constraint l ≤ Σ_b tr(A_b X_b) + a_linᵀ x ≤ u (an equality when l = u).
