@@ -294,6 +294,8 @@ struct BlockWork {
     kw: Mat<f64>,
     v: Mat<f64>,
     s: Mat<f64>,
+    /// Grid indices of the last predictor's primal and dual steps (the next search's start).
+    affine_guess: (usize, usize),
 }
 
 impl BlockWork {
@@ -324,12 +326,16 @@ impl BlockWork {
             kw: Mat::zeros(n, nd),
             v: Mat::zeros(n, nd),
             s: Mat::zeros(nd, nd),
+            affine_guess: AFFINE_START,
         }
     }
 }
 
 /// Bisection levels of the predictor's step lengths ([`IpmWorkspace::solve`]'s affine step).
 const AFFINE_STEP_LEVELS: usize = 4;
+
+/// The first predictor's grid search starts in the middle, where a bisection would.
+const AFFINE_START: (usize, usize) = (1 << (AFFINE_STEP_LEVELS - 1), 1 << (AFFINE_STEP_LEVELS - 1));
 
 /// Iterative-refinement steps of each Schur solve (from [`IpmSettings::refine_below`] on).
 const KKT_REFINE_STEPS: usize = 2;
@@ -549,6 +555,9 @@ impl IpmWorkspace {
             return self.finish(SdpStatus::Infeasible, 0, t0);
         }
         self.initial_point();
+        for bw in &mut self.bw {
+            bw.affine_guess = AFFINE_START;
+        }
         self.history.clear();
         self.cur_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         self.best_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
@@ -570,23 +579,9 @@ impl IpmWorkspace {
         let mut since_best = 0;
         self.best.merit = f64::INFINITY;
         loop {
-            // Factor X and Z; both are kept strictly inside the cone by the step rule.
-            let mut ok = true;
-            for bw in &mut self.bw {
-                ok &= dense::cholesky(&bw.x, &mut bw.lx, &mut self.scratch);
-                ok &= dense::cholesky(&bw.z, &mut bw.lz, &mut self.scratch);
-            }
-            if !ok {
-                status = SdpStatus::Failed;
-                break;
-            }
-            for bw in &mut self.bw {
-                dense::lower_inverse(&bw.lx, &mut bw.lxinv, &mut self.scratch);
-                dense::lower_inverse(&bw.lz, &mut bw.lzinv, &mut self.scratch);
-                dense::inverse_from_lower_inverse(&bw.lzinv, &mut bw.g);
-            }
-            self.grams();
-            // Residuals and objectives.
+            // Residuals and objectives (they need Q = WᵀXW, not the factorizations, which
+            // the iterate that converges then skips).
+            self.gram_q();
             self.apply_gram_q(); // ax = 𝒜(X)
             let m = self.model.m();
             for i in 0..m {
@@ -714,6 +709,22 @@ impl IpmWorkspace {
             let near = gap <= s.refine_below || pinf <= s.refine_below;
             self.refine_steps = if near { KKT_REFINE_STEPS } else { 0 };
 
+            // Factor X and Z; both are kept strictly inside the cone by the step rule.
+            let mut ok = true;
+            for bw in &mut self.bw {
+                ok &= dense::cholesky(&bw.x, &mut bw.lx, &mut self.scratch);
+                ok &= dense::cholesky(&bw.z, &mut bw.lz, &mut self.scratch);
+            }
+            if !ok {
+                status = SdpStatus::Failed;
+                break;
+            }
+            for bw in &mut self.bw {
+                dense::lower_inverse(&bw.lx, &mut bw.lxinv, &mut self.scratch);
+                dense::lower_inverse(&bw.lz, &mut bw.lzinv, &mut self.scratch);
+                dense::inverse_from_lower_inverse(&bw.lzinv, &mut bw.g);
+            }
+            self.gram_p();
             // Schur complement and its factorization.
             if !self.assemble_and_factor() {
                 status = SdpStatus::Failed;
@@ -929,10 +940,16 @@ impl IpmWorkspace {
         self.zl.fill(10.0_f64.max(n).max(1.0 + amax).max(1.0 + cn));
     }
 
-    /// Q_b = WᵀXW and P_b = WᵀGW for every block.
-    fn grams(&mut self) {
+    /// Q_b = WᵀXW for every block.
+    fn gram_q(&mut self) {
         for (bw, bm) in self.bw.iter_mut().zip(&self.model.blocks) {
             gram(bm, &bw.x, &mut bw.kw, &mut bw.q);
+        }
+    }
+
+    /// P_b = WᵀGW for every block.
+    fn gram_p(&mut self) {
+        for (bw, bm) in self.bw.iter_mut().zip(&self.model.blocks) {
             gram(bm, &bw.g, &mut bw.kw, &mut bw.p);
         }
     }
@@ -1244,9 +1261,11 @@ impl IpmWorkspace {
         let levels = AFFINE_STEP_LEVELS;
         let mut ap = 1.0_f64;
         let mut ad = 1.0_f64;
-        for bw in &self.bw {
-            ap = ap.min(dense::max_step_coarse(&bw.x, &bw.dx, &mut self.scratch, ap, levels));
-            ad = ad.min(dense::max_step_coarse(&bw.z, &bw.dz, &mut self.scratch, ad, levels));
+        for bw in &mut self.bw {
+            let (x, dx, gx) = (&bw.x, &bw.dx, &mut bw.affine_guess.0);
+            ap = ap.min(dense::max_step_coarse(x, dx, &mut self.scratch, ap, levels, gx));
+            let (z, dz, gz) = (&bw.z, &bw.dz, &mut bw.affine_guess.1);
+            ad = ad.min(dense::max_step_coarse(z, dz, &mut self.scratch, ad, levels, gz));
         }
         ap = dense::max_step_lp(&self.xl, &self.dxl, ap);
         ad = dense::max_step_lp(&self.zl, &self.dzl, ad);
