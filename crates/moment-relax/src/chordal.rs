@@ -579,7 +579,7 @@ impl<S: SdpSolver> SdpSolver for ChordalSolver<S> {
         };
         let sol = self.inner.solve(ch.problem())?;
         let mut sol = ch.recover(problem, sol);
-        sol.evaluate(problem);
+        sol.evaluate(problem)?;
         sol.solve_time_s = t0.elapsed().as_secs_f64();
         Ok(sol)
     }

@@ -218,7 +218,7 @@ impl SdpSolver for ClarabelBackend {
             residuals: Residuals::default(),
             solve_time_s: 0.0,
         };
-        sol.evaluate(problem);
+        sol.evaluate(problem)?;
         sol.solve_time_s = t0.elapsed().as_secs_f64();
         Ok(sol)
     }

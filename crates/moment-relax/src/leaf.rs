@@ -405,7 +405,8 @@ impl LeafElimination {
         sol.s_lin = s_lin;
         sol.y = y;
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
-            sol.evaluate(original);
+            // The shapes were checked above (the only error).
+            let _ = sol.evaluate(original);
         }
         sol
     }

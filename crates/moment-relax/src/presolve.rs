@@ -159,7 +159,9 @@ impl RangeReduction {
     pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
         let mut sol = self.map_back(original, sol);
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
-            sol.evaluate(original);
+            // A solution that does not fit `original` comes back as it came (the shapes are
+            // the only error).
+            let _ = sol.evaluate(original);
         }
         sol
     }

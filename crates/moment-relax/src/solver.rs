@@ -87,10 +87,65 @@ impl SdpSolution {
     }
 
     /// Recomputes the objectives and residuals of the current point against `problem`.
-    pub fn evaluate(&mut self, problem: &SdpProblem) {
+    /// A point of other shapes than `problem`'s ([`SdpSolution::check_shapes`]) is a
+    /// [`RelaxError::Shape`] and leaves the solution unchanged.
+    pub fn evaluate(&mut self, problem: &SdpProblem) -> Result<(), RelaxError> {
+        self.check_shapes(problem)?;
         self.primal_objective = problem.objective(&self.x_blocks, &self.x_lin);
         self.dual_objective = dual_objective(problem, &self.y);
-        self.residuals = residuals(problem, self);
+        self.residuals = residuals_of(problem, self);
+        Ok(())
+    }
+
+    /// Checks that this point fits `problem`: one square X_b of the block's side per block, one
+    /// multiplier per constraint and n_nonneg + n_free linear values; S_b and the linear
+    /// slacks may be left out (read as zeros) but, where present, have the same shapes.
+    pub fn check_shapes(&self, problem: &SdpProblem) -> Result<(), RelaxError> {
+        let shape = |field: &str, expected: String, found: String| {
+            Err(RelaxError::Shape { field: field.into(), expected, found })
+        };
+        let nb = problem.blocks.len();
+        if self.x_blocks.len() != nb {
+            return shape("x_blocks", format!("{nb} blocks"), format!("{}", self.x_blocks.len()));
+        }
+        if self.s_blocks.len() > nb {
+            return shape(
+                "s_blocks",
+                format!("at most {nb} blocks"),
+                format!("{}", self.s_blocks.len()),
+            );
+        }
+        for (name, mats) in [("x_blocks", &self.x_blocks), ("s_blocks", &self.s_blocks)] {
+            for (b, (m, &n)) in mats.iter().zip(&problem.blocks).enumerate() {
+                if m.nrows() != n || m.ncols() != n {
+                    return shape(
+                        &format!("{name}[{b}]"),
+                        format!("{n} × {n}"),
+                        format!("{} × {}", m.nrows(), m.ncols()),
+                    );
+                }
+            }
+        }
+        let nl = problem.n_lin();
+        if self.x_lin.len() != nl {
+            return shape("x_lin", format!("length {nl}"), format!("{}", self.x_lin.len()));
+        }
+        if self.s_lin.len() > problem.n_nonneg {
+            return shape(
+                "s_lin",
+                format!("at most n_nonneg = {}", problem.n_nonneg),
+                format!("{}", self.s_lin.len()),
+            );
+        }
+        let m = problem.constraints.len();
+        if self.y.len() != m {
+            return shape(
+                "y",
+                format!("length {m} (one per constraint)"),
+                format!("{}", self.y.len()),
+            );
+        }
+        Ok(())
     }
 }
 
@@ -117,8 +172,15 @@ pub fn dual_objective(problem: &SdpProblem, y: &[f64]) -> f64 {
     d
 }
 
-/// The residuals Rp, Rd, Rg of a solution (see [`Residuals`]).
-pub fn residuals(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
+/// The residuals Rp, Rd, Rg of a solution (see [`Residuals`]); a [`RelaxError::Shape`] for
+/// a point of other shapes than `problem`'s ([`SdpSolution::check_shapes`]).
+pub fn residuals(problem: &SdpProblem, sol: &SdpSolution) -> Result<Residuals, RelaxError> {
+    sol.check_shapes(problem)?;
+    Ok(residuals_of(problem, sol))
+}
+
+/// [`residuals`] on a point whose shapes were checked.
+fn residuals_of(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
     let mut viol2 = 0.0;
     let mut b2 = 0.0;
     for con in &problem.constraints {

@@ -98,3 +98,50 @@ fn malformed_sdps_and_settings_are_errors() {
     p.c_blocks[0].add_entry(0, 0, f64::INFINITY);
     assert!(matches!(NativeIpm::default().solve(&p), Err(RelaxError::NonFinite { .. })));
 }
+
+/// A solution evaluated on, or recovered onto, a problem of other shapes (say the reduced
+/// problem's solution handed to the original) is a typed error or comes back unchanged; it
+/// used to index past the smaller X and panic.
+#[test]
+fn a_solution_of_other_shapes_is_an_error_not_a_panic() {
+    use moment_relax::{RangeReduction, SymMatrix, residuals};
+    // min tr(X) over side 3 with X₀₀ = 1: e₁ and e₂ enter only the objective, so the range
+    // reduction takes the block to side 1.
+    let mut p = SdpProblem::new(vec![3], 0, 0);
+    for i in 0..3 {
+        p.c_blocks[0].add_entry(i, i, 1.0);
+    }
+    let mut one = SdpConstraint::new(&[3], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    let red = RangeReduction::new(&p).expect("reduces");
+    let small = NativeIpm::default().solve(red.problem()).unwrap();
+    assert_eq!(small.x_blocks[0].nrows(), 1);
+    let mut wrong = small.clone();
+    for (what, r) in [
+        ("evaluate", wrong.evaluate(&p).map(|_| ())),
+        ("residuals", residuals(&p, &small).map(|_| ())),
+    ] {
+        match r {
+            Err(RelaxError::Shape { field, .. }) => assert_eq!(field, "x_blocks[0]", "{what}"),
+            other => panic!("{what}: expected a Shape error, got {other:?}"),
+        }
+    }
+    assert_eq!(wrong.primal_objective, small.primal_objective, "left unchanged");
+    // Wrong counts of multipliers and linear values are errors too.
+    let mut full = NativeIpm::default().solve(&p).unwrap();
+    assert!(full.evaluate(&p).is_ok());
+    let mut short_y = full.clone();
+    short_y.y.clear();
+    assert!(matches!(short_y.evaluate(&p), Err(RelaxError::Shape { field, .. }) if field == "y"));
+    full.x_lin.push(0.0);
+    assert!(matches!(full.evaluate(&p), Err(RelaxError::Shape { field, .. }) if field == "x_lin"));
+    // A recovery handed the wrong problem returns the solution as it came.
+    let mut other = p.clone();
+    other.blocks = vec![4];
+    other.c_blocks = vec![SymMatrix::zeros(4)];
+    other.constraints[0].a_blocks = vec![SymMatrix::zeros(4)];
+    let back = red.recover(&other, small.clone());
+    assert_eq!(back.x_blocks[0].nrows(), 1);
+    assert_eq!(back.primal_objective, small.primal_objective);
+}

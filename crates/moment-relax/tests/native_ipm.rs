@@ -47,7 +47,7 @@ fn random_strictly_feasible_sdps_converge_with_small_kkt_residuals() {
         );
         optimal += usize::from(sol.status == SdpStatus::Optimal);
         let tol = if sol.status == SdpStatus::Optimal { 1e-7 } else { 1e-5 };
-        let res = residuals(&p, &sol);
+        let res = residuals(&p, &sol).unwrap();
         assert!(res.primal < tol, "seed {seed}: {res:?}");
         assert!(res.dual < tol, "seed {seed}: {res:?}");
         assert!(res.gap < tol, "seed {seed}: {res:?}");
@@ -126,7 +126,7 @@ fn a_block_congruence_solves_the_same_sdp() {
         let tol = 1e-6 * (1.0 + a.primal_objective.abs());
         assert!((a.primal_objective - b.primal_objective).abs() < tol, "seed {seed}");
         b.unscale_block(0, &d);
-        b.evaluate(&p);
+        b.evaluate(&p).unwrap();
         assert!((b.primal_objective - a.primal_objective).abs() < tol, "seed {seed}");
         assert!(
             b.residuals.primal < 1e-6 && b.residuals.dual < 1e-6,

@@ -993,8 +993,10 @@ impl SdpProjection {
             && s.status != SdpStatus::Failed
         {
             s.unscale_block(0, &d);
-            s.evaluate(sdp);
-            return (Some(s), true);
+            // The scaled problem has the original's shapes, so the evaluation cannot fail.
+            if s.evaluate(sdp).is_ok() {
+                return (Some(s), true);
+            }
         }
         (sol, false)
     }

@@ -194,7 +194,11 @@ impl Eliminated {
         }
         let mut out =
             SdpSolution { x_blocks: vec![y], s_blocks: vec![s], y: self.map_y(&small.y), ..small };
-        out.evaluate(prop2_sdp);
+        // The lifted point is built at Proposition 2's shapes; were it not, its figures would
+        // be the small problem's, so it is not reported as solved.
+        if out.evaluate(prop2_sdp).is_err() {
+            out.status = SdpStatus::Failed;
+        }
         out
     }
 }
