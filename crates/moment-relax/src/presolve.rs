@@ -316,6 +316,38 @@ fn small_frobenius_norm(a: &SymMatrix) -> Option<f64> {
     (s.is_finite() && size.is_finite() && size > 1e-280 && s >= 1e-8 * size).then(|| s.sqrt())
 }
 
+/// out[d] = Σ_c f[rest[c]]·basis[d][c] for every d, each summed in the order of c from −0 as
+/// a plain `sum` would; f's part on `rest` is gathered into `buf` first, and four sums run
+/// side by side (one at a time, each waited on its additions). A part that is zero gives
+/// zeros without the products.
+fn rest_dots(f: &[f64], rest: &[usize], basis: &[Vec<f64>], buf: &mut Vec<f64>, out: &mut [f64]) {
+    buf.clear();
+    buf.extend(rest.iter().map(|&j| f[j]));
+    if buf.iter().all(|&x| x == 0.0) {
+        out.fill(0.0);
+        return;
+    }
+    let x = &buf[..];
+    let len = x.len();
+    for (qs, os) in basis.chunks(4).zip(out.chunks_mut(4)) {
+        if let [q0, q1, q2, q3] = qs {
+            let (q0, q1, q2, q3) = (&q0[..len], &q1[..len], &q2[..len], &q3[..len]);
+            let mut a = [-0.0_f64; 4];
+            for c in 0..len {
+                a[0] += x[c] * q0[c];
+                a[1] += x[c] * q1[c];
+                a[2] += x[c] * q2[c];
+                a[3] += x[c] * q3[c];
+            }
+            os.copy_from_slice(&a);
+        } else {
+            for (o, q) in os.iter_mut().zip(qs) {
+                *o = x.iter().zip(q).map(|(a, b)| a * b).sum();
+            }
+        }
+    }
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -386,6 +418,9 @@ fn reduce_block(
     // the remaining coordinates.
     let mut dirs: Vec<Vec<f64>> = Vec::new();
     let mut r = vec![0.0; nr];
+    // Factors already seen on the remaining coordinates, by a hash of their bits: a repeat
+    // (a row's factor that the complementarity row uses again) is in R already.
+    let mut seen: Vec<(u64, &[f64])> = Vec::new();
     for con in &problem.constraints {
         for f in factors(&con.a_blocks[b]) {
             if dirs.len() == nr {
@@ -394,6 +429,13 @@ fn reduce_block(
             for (c, &j) in rest.iter().enumerate() {
                 r[c] = f[j];
             }
+            let key = r.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
+                (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+            });
+            if seen.iter().any(|&(k, g)| k == key && rest.iter().all(|&j| g[j] == f[j])) {
+                continue;
+            }
+            seen.push((key, f));
             // Relative to the factor's part off the unit coordinates: however small that part
             // is next to the rest of the factor, a new direction in it belongs to R.
             let r_norm = norm(&r);
@@ -512,11 +554,8 @@ fn reduce_block(
     // coordinates, where N vanishes; a term w·½(abᵀ + baᵀ) gives w·½(a (Nᵀb)ᵀ + b (Nᵀa)ᵀ).
     // The triangle inequality over these rank-one parts bounds ‖AᵢN‖_F cheaply; a row whose
     // bound passes needs no n × (n − k) product, and only the others get the exact test.
-    let project_n = |f: &[f64], dst: &mut [f64]| {
-        for (d, q) in dst.iter_mut().zip(&comp) {
-            *d = rest.iter().zip(q).map(|(&j, v)| f[j] * v).sum();
-        }
-    };
+    let mut gather = Vec::with_capacity(nr);
+    let mut project_n = |f: &[f64], dst: &mut [f64]| rest_dots(f, &rest, &comp, &mut gather, dst);
     let (mut na, mut nbv) = (vec![0.0; out], vec![0.0; out]);
     let mut an = Mat::<f64>::zeros(0, 0);
     for con in &problem.constraints {
@@ -568,7 +607,8 @@ fn reduce_block(
     for (c, &j) in units.iter().enumerate() {
         unit_pos[j] = c;
     }
-    let project_t = |f: &[f64]| -> Vec<f64> {
+    let mut gather = Vec::with_capacity(nr);
+    let mut project_t = |f: &[f64]| -> Vec<f64> {
         let mut v = vec![0.0; k];
         for (c, &j) in units.iter().enumerate() {
             v[c] = f[j];
@@ -576,9 +616,11 @@ fn reduce_block(
         // A direction component below 1e-15 of the factor's part off the unit coordinates is
         // the round-off of a zero inner product (the unit components are exact copies).
         let f_rest = rest.iter().fold(0.0_f64, |m, &j| m.max(f[j].abs()));
-        for (d, q) in dirs.iter().enumerate() {
-            let x: f64 = rest.iter().zip(q).map(|(&j, x)| f[j] * x).sum();
-            v[nu + d] = if x.abs() <= 1e-15 * f_rest { 0.0 } else { x };
+        rest_dots(f, &rest, &dirs, &mut gather, &mut v[nu..]);
+        for x in &mut v[nu..] {
+            if x.abs() <= 1e-15 * f_rest {
+                *x = 0.0;
+            }
         }
         v
     };

@@ -328,6 +328,21 @@ pub(crate) fn max_step(linv: &Mat<f64>, d: &Mat<f64>, s: &mut Scratch, cap: f64)
     if lmin >= 0.0 { cap } else { (-1.0 / lmin).min(cap) }
 }
 
+/// [`max_step`] for x = L Lᵀ, except that a step that keeps x + cap·d positive definite (one
+/// Cholesky attempt) returns `cap` without the eigenvalue.
+pub(crate) fn max_step_within(
+    x: &Mat<f64>,
+    linv: &Mat<f64>,
+    d: &Mat<f64>,
+    s: &mut Scratch,
+    cap: f64,
+) -> f64 {
+    if x.nrows() == 0 || pd_along(x, d, cap, s) {
+        return cap;
+    }
+    max_step(linv, d, s, cap)
+}
+
 /// Householder reduction of the symmetric n×n matrix `a` (column-major, both triangles
 /// read, destroyed) to tridiagonal form: diagonal in `d`, off-diagonal in `e[..n − 1]`.
 /// Both triangles are kept up to date because full contiguous columns make the matrix–vector
