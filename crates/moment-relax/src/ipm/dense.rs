@@ -149,63 +149,24 @@ fn pd_along(x: &Mat<f64>, dx: &Mat<f64>, alpha: f64, s: &mut Scratch) -> bool {
     flat::cholesky_strict(w, n)
 }
 
-/// A lower bound on the largest α ≤ cap with x + α·dx ≻ 0, within cap/2^levels: the largest
-/// point k·cap/2^levels of the grid at which a Cholesky attempt (n³/3) succeeds, for steps
-/// whose length only steers a heuristic. `guess` is the grid index to try first (it receives
-/// the one found): successive iterations' steps are close, and a search from the previous
-/// one, doubling its stride until it brackets the point and then bisecting, needs two or three
-/// attempts where a bisection over the whole grid always needs `levels` + 1. The attempts are
-/// monotone in α (the set of α with x + α·dx ≻ 0 is an interval containing 0), so the point
-/// found is the bisection's.
+/// A lower bound on the largest α ≤ cap with x + α·dx ≻ 0, within cap/2^levels: bisection on
+/// Cholesky attempts (n³/3 each), for steps whose length only steers a heuristic.
 pub(crate) fn max_step_coarse(
     x: &Mat<f64>,
     dx: &Mat<f64>,
     s: &mut Scratch,
     cap: f64,
     levels: usize,
-    guess: &mut usize,
 ) -> f64 {
-    let top = 1_usize << levels;
     if x.nrows() == 0 || pd_along(x, dx, cap, s) {
-        *guess = top;
         return cap;
     }
-    let at = |k: usize| if k == 0 { 0.0 } else { cap * (k as f64 / top as f64) };
-    // Invariant: the attempt at lo succeeds (α = 0: x ≻ 0) and the one at hi fails.
-    let (mut lo, mut hi) = (0, top);
-    let k = (*guess).min(top - 1);
-    if k > 0 {
-        if pd_along(x, dx, at(k), s) {
-            lo = k;
-            let mut stride = 1;
-            while lo + stride < hi {
-                if pd_along(x, dx, at(lo + stride), s) {
-                    lo += stride;
-                    stride *= 2;
-                } else {
-                    hi = lo + stride;
-                    break;
-                }
-            }
-        } else {
-            hi = k;
-            let mut stride = 1;
-            while stride < hi {
-                if pd_along(x, dx, at(hi - stride), s) {
-                    lo = hi - stride;
-                    break;
-                }
-                hi -= stride;
-                stride *= 2;
-            }
-        }
+    let (mut lo, mut hi) = (0.0, cap);
+    for _ in 0..levels {
+        let mid = 0.5 * (lo + hi);
+        if pd_along(x, dx, mid, s) { lo = mid } else { hi = mid }
     }
-    while hi - lo > 1 {
-        let mid = (lo + hi) / 2;
-        if pd_along(x, dx, at(mid), s) { lo = mid } else { hi = mid }
-    }
-    *guess = lo;
-    at(lo)
+    lo
 }
 
 /// linv = L⁻¹ for a lower-triangular L (forward substitution on the identity, n³/6 flops).
@@ -641,31 +602,10 @@ mod tests {
                 lower_inverse(&l, &mut linv, &mut s);
                 let exact = max_step(&linv, &dx, &mut s, 1.0);
                 for levels in [1, 4, 8] {
-                    let top = 1_usize << levels;
-                    let width = 1.0 / top as f64;
-                    // The plain bisection over the grid that the guessed search must reproduce.
-                    let bisection = if pd_along(&x, &dx, 1.0, &mut s) {
-                        1.0
-                    } else {
-                        let (mut lo, mut hi) = (0.0, 1.0);
-                        for _ in 0..levels {
-                            let mid = 0.5 * (lo + hi);
-                            if pd_along(&x, &dx, mid, &mut s) { lo = mid } else { hi = mid }
-                        }
-                        lo
-                    };
-                    // Every start, including ones past the grid.
-                    for start in [0, 1, top / 2, top - 1, top, top + 3] {
-                        let mut guess = start;
-                        let lo = max_step_coarse(&x, &dx, &mut s, 1.0, levels, &mut guess);
-                        assert_eq!(lo, bisection, "n {n} levels {levels} start {start}");
-                        assert_eq!(lo, guess as f64 * width, "the guess is the point found");
-                        assert!(lo <= exact * (1.0 + 1e-9), "n {n}: {lo} above {exact}");
-                        assert!(
-                            lo >= exact - width - 1e-9,
-                            "n {n} levels {levels}: {lo} vs {exact}"
-                        );
-                    }
+                    let lo = max_step_coarse(&x, &dx, &mut s, 1.0, levels);
+                    let width = 1.0 / f64::powi(2.0, levels as i32);
+                    assert!(lo <= exact * (1.0 + 1e-9), "n {n}: {lo} above {exact}");
+                    assert!(lo >= exact - width - 1e-9, "n {n} levels {levels}: {lo} vs {exact}");
                 }
             }
         }

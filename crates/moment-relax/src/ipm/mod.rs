@@ -294,8 +294,6 @@ struct BlockWork {
     kw: Mat<f64>,
     v: Mat<f64>,
     s: Mat<f64>,
-    /// Grid indices of the last predictor's primal and dual steps (the next search's start).
-    affine_guess: (usize, usize),
 }
 
 impl BlockWork {
@@ -326,16 +324,12 @@ impl BlockWork {
             kw: Mat::zeros(n, nd),
             v: Mat::zeros(n, nd),
             s: Mat::zeros(nd, nd),
-            affine_guess: AFFINE_START,
         }
     }
 }
 
 /// Bisection levels of the predictor's step lengths ([`IpmWorkspace::solve`]'s affine step).
 const AFFINE_STEP_LEVELS: usize = 4;
-
-/// The first predictor's grid search starts in the middle, where a bisection would.
-const AFFINE_START: (usize, usize) = (1 << (AFFINE_STEP_LEVELS - 1), 1 << (AFFINE_STEP_LEVELS - 1));
 
 /// Iterative-refinement steps of each Schur solve (from [`IpmSettings::refine_below`] on).
 const KKT_REFINE_STEPS: usize = 2;
@@ -555,9 +549,6 @@ impl IpmWorkspace {
             return self.finish(SdpStatus::Infeasible, 0, t0);
         }
         self.initial_point();
-        for bw in &mut self.bw {
-            bw.affine_guess = AFFINE_START;
-        }
         self.history.clear();
         self.cur_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         self.best_parts = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
@@ -1257,15 +1248,17 @@ impl IpmWorkspace {
     /// a tridiagonalization, ≈ 5n³). The slight underestimate raises σ a little; on the
     /// public pivoting projections that took 1–1.5 iterations off sdp-lcp, sdp-miqp and
     /// sdp-tight (callgrind: −9 % and −6 % instructions per sdp-lcp and sdp-miqp projection).
+    /// A search from the previous iteration's grid point (galloping, then bisecting) finds the
+    /// same point, but over the 60 public Proposition 1 relaxations it took 8.7 attempts per
+    /// iteration against the bisection's 8.8: successive predictor steps differ by ±5 grid
+    /// points as often as by one.
     fn affine_step_lengths(&mut self) -> (f64, f64) {
         let levels = AFFINE_STEP_LEVELS;
         let mut ap = 1.0_f64;
         let mut ad = 1.0_f64;
-        for bw in &mut self.bw {
-            let (x, dx, gx) = (&bw.x, &bw.dx, &mut bw.affine_guess.0);
-            ap = ap.min(dense::max_step_coarse(x, dx, &mut self.scratch, ap, levels, gx));
-            let (z, dz, gz) = (&bw.z, &bw.dz, &mut bw.affine_guess.1);
-            ad = ad.min(dense::max_step_coarse(z, dz, &mut self.scratch, ad, levels, gz));
+        for bw in &self.bw {
+            ap = ap.min(dense::max_step_coarse(&bw.x, &bw.dx, &mut self.scratch, ap, levels));
+            ad = ad.min(dense::max_step_coarse(&bw.z, &bw.dz, &mut self.scratch, ad, levels));
         }
         ap = dense::max_step_lp(&self.xl, &self.dxl, ap);
         ad = dense::max_step_lp(&self.zl, &self.dzl, ad);
