@@ -579,6 +579,51 @@ mod tests {
         }
     }
 
+    /// The shortcut of [`max_step_within`] returns the cap exactly when the step reaches it
+    /// inside the cone, and otherwise the eigenvalue step: the same length as [`max_step`] up
+    /// to its relative 1e-7 (caps below, near and above the step to the boundary).
+    #[test]
+    fn step_within_a_cap_is_the_eigenvalue_step_or_the_cap() {
+        let mut rnd = uniform(11);
+        for n in [1, 3, 17, 25] {
+            for trial in 0..8 {
+                let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+                let x = Mat::<f64>::from_fn(n, n, |i, j| {
+                    (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
+                        + if i == j { 0.1 } else { 0.0 }
+                });
+                let h = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+                let amp = 0.3 * (1 + trial) as f64 * n as f64;
+                let dx = Mat::<f64>::from_fn(n, n, |i, j| amp * (h[(i, j)] + h[(j, i)]));
+                let mut s = Scratch::new(n, 1);
+                let mut l = Mat::<f64>::zeros(n, n);
+                assert!(cholesky(&x, &mut l, &mut s));
+                let mut linv = Mat::<f64>::zeros(n, n);
+                lower_inverse(&l, &mut linv, &mut s);
+                let exact = max_step(&linv, &dx, &mut s, f64::INFINITY);
+                // A direction that never leaves the cone (exact = ∞) is capped wherever.
+                let caps = if exact.is_finite() {
+                    [0.0, 0.25 * exact, 0.999 * exact, 1.001 * exact, 4.0 * exact, 1e3]
+                } else {
+                    [0.0, 1e-3, 1.0, 10.0, 1e3, 1e300]
+                };
+                for cap in caps {
+                    let within = max_step_within(&x, &linv, &dx, &mut s, cap);
+                    let plain = max_step(&linv, &dx, &mut s, cap);
+                    assert!(within <= cap, "n {n}: {within} above the cap {cap}");
+                    let tol = 1e-6 * plain;
+                    assert!(
+                        within == plain || (within - plain).abs() <= tol,
+                        "n {n} cap {cap}: {within} vs {plain}"
+                    );
+                    if cap < 0.999 * exact {
+                        assert_eq!(within, cap, "a cap inside the cone is returned as it is");
+                    }
+                }
+            }
+        }
+    }
+
     /// The coarse step is a lower bound on the exact step to the boundary of X + α dX ⪰ 0,
     /// at most cap/2^levels below it (the bisection's invariant: lo feasible, hi not).
     #[test]
