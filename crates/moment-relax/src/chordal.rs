@@ -441,9 +441,18 @@ impl Chordal {
     /// cliques), and S_b is the sum of the clique blocks' slacks, i.e. C_b − Σᵢ yᵢ A_{i,b} up
     /// to the solve's dual residual, as for a whole solve. Objectives, status,
     /// iterations and the residuals (of the decomposed problem) are carried over; call
-    /// [`SdpSolution::evaluate`] for the original problem's residuals.
+    /// [`SdpSolution::evaluate`] for the original problem's residuals. A solution that does
+    /// not fit [`Chordal::problem`] or an `original` of other block sides is returned
+    /// unchanged; a solution without every slack block gets no S.
     pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
-        debug_assert_eq!(original.blocks.len(), self.splits.len());
+        let sides_match = original.blocks.len() == self.splits.len()
+            && self.splits.iter().zip(&original.blocks).all(|(split, &n)| match split {
+                Err(idx) => self.decomposed.blocks.get(*idx) == Some(&n),
+                Ok(s) => s.n == n,
+            });
+        if !sides_match || sol.check_shapes(&self.decomposed).is_err() {
+            return sol;
+        }
         let mut x_blocks = Vec::with_capacity(self.splits.len());
         for split in &self.splits {
             match split {
@@ -455,26 +464,31 @@ impl Chordal {
         // S_b = Σ_K P_Kᵀ S_K P_K: every entry of C_b and A_{i,b} went to one clique, and the
         // overlap equalities' terms cancel in the sum, so this is C_b − Σᵢ yᵢA_{i,b} less the
         // same dual residual as the decomposed slacks.
-        let s_blocks = self
-            .splits
-            .iter()
-            .zip(&original.blocks)
-            .map(|(split, &n)| match split {
-                Err(idx) => sol.s_blocks[*idx].clone(),
-                Ok(sp) => {
-                    let mut s = Mat::<f64>::zeros(n, n);
-                    for (k, c) in sp.cliques.iter().enumerate() {
-                        let sk = &sol.s_blocks[sp.first + k];
-                        for (b, &j) in c.iter().enumerate() {
-                            for (a, &i) in c.iter().enumerate() {
-                                s[(i, j)] += sk[(a, b)];
+        // Without every clique's slack there is no S to sum.
+        let with_s = sol.s_blocks.len() == self.decomposed.blocks.len();
+        let s_blocks = if !with_s {
+            Vec::new()
+        } else {
+            self.splits
+                .iter()
+                .zip(&original.blocks)
+                .map(|(split, &n)| match split {
+                    Err(idx) => sol.s_blocks[*idx].clone(),
+                    Ok(sp) => {
+                        let mut s = Mat::<f64>::zeros(n, n);
+                        for (k, c) in sp.cliques.iter().enumerate() {
+                            let sk = &sol.s_blocks[sp.first + k];
+                            for (b, &j) in c.iter().enumerate() {
+                                for (a, &i) in c.iter().enumerate() {
+                                    s[(i, j)] += sk[(a, b)];
+                                }
                             }
                         }
+                        s
                     }
-                    s
-                }
-            })
-            .collect();
+                })
+                .collect()
+        };
         SdpSolution { x_blocks, y, s_blocks, ..sol }
     }
 }

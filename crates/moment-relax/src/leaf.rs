@@ -316,19 +316,24 @@ impl LeafElimination {
 
     /// Maps a solution of [`Self::problem`] to one of `original` (the problem this was built
     /// from; module docs for the formulas) and evaluates its objectives and residuals there.
-    /// A solution or an `original` of other shapes is returned unchanged.
-    pub fn recover(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+    /// A solution that does not fit [`Self::problem`] ([`SdpSolution::check_shapes`]), or a
+    /// malformed `original` or one of other shapes, is returned unchanged.
+    pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        if original.validate().is_err() {
+            return sol;
+        }
+        self.recover_valid(original, sol)
+    }
+
+    /// [`Self::recover`] on an `original` known to pass [`SdpProblem::validate`].
+    pub(crate) fn recover_valid(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
         let red = &self.reduced;
         let shapes_match = original.blocks.len() == red.blocks.len()
             && original.blocks.iter().zip(&self.maps).all(|(&n, map)| n == map.len())
             && original.constraints.len() == self.n_rows
             && original.n_lin() == self.n_lin
             && original.n_nonneg == self.n_nonneg
-            && sol.y.len() == red.constraints.len()
-            && sol.x_lin.len() == red.n_lin()
-            && sol.x_blocks.len() == red.blocks.len()
-            && sol.x_blocks.iter().zip(&red.blocks).all(|(x, &n)| x.nrows() == n)
-            && sol.s_blocks.iter().zip(&red.blocks).all(|(s, &n)| s.nrows() == n);
+            && sol.check_shapes(red).is_ok();
         if !shapes_match {
             return sol;
         }
@@ -406,7 +411,7 @@ impl LeafElimination {
         sol.y = y;
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
             // The shapes were checked above (the only error).
-            let _ = sol.evaluate(original);
+            let _ = sol.evaluate_valid(original);
         }
         sol
     }

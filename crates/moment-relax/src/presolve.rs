@@ -27,6 +27,8 @@
 //! every row is still checked against N directly. On the side-25 block of Proposition 1 it
 //! takes 77 µs against 263 µs for the eigen-decomposition of Σ ÂᵢÂᵢᵀ it replaced.
 
+use std::collections::HashMap;
+
 use faer::{Mat, Side};
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
@@ -155,37 +157,56 @@ impl RangeReduction {
     /// reduced dual residual S − Σ yᵢ Ãᵢ − S̃ (so S_b's Schur complement on R is S̃ and the dual
     /// residual is kept; for a dual ray the solver's slack is mapped by T), and the objectives
     /// and residuals evaluated on `original`.
-    /// A solution or an `original` of other shapes is returned unchanged.
+    /// A solution that does not fit [`Self::problem`] ([`SdpSolution::check_shapes`]), or a
+    /// malformed `original` or one of other shapes, is returned unchanged; a solution without
+    /// some slack block S̃_b gets no S_b.
     pub fn recover(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        if original.validate().is_err() {
+            return sol;
+        }
+        self.recover_valid(original, sol)
+    }
+
+    /// [`Self::recover`] on an `original` known to pass [`SdpProblem::validate`].
+    pub(crate) fn recover_valid(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        if !self.fits(original, &sol) {
+            return sol;
+        }
         let mut sol = self.map_back(original, sol);
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
-            // A solution that does not fit `original` comes back as it came (the shapes are
-            // the only error).
-            let _ = sol.evaluate(original);
+            // The mapped solution has `original`'s shapes (checked above), the only error.
+            let _ = sol.evaluate_valid(original);
         }
         sol
     }
 
-    /// [`Self::recover`] without evaluating the objectives and residuals on `original` (a
-    /// caller that maps the solution further evaluates it once, at the end).
+    /// Whether `sol` fits the reduced problem and `original` has the shapes this reduction
+    /// was built from (blocks, sides, constraints and linear variables).
+    fn fits(&self, original: &SdpProblem, sol: &SdpSolution) -> bool {
+        let red = &self.reduced;
+        sol.check_shapes(red).is_ok()
+            && original.blocks.len() == self.blocks.len()
+            && original.constraints.len() == red.constraints.len()
+            && (original.n_nonneg, original.n_free) == (red.n_nonneg, red.n_free)
+            && self.blocks.iter().enumerate().all(|(b, r)| {
+                original.blocks[b] == r.as_ref().map_or(red.blocks[b], |r| r.lift.nrows())
+            })
+    }
+
+    /// [`Self::recover_valid`] without evaluating the objectives and residuals on `original`
+    /// (a caller that maps the solution further evaluates it once, at the end).
     pub(crate) fn map_back(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
-        if original.blocks.len() != self.blocks.len()
-            || original.constraints.len() != self.reduced.constraints.len()
-        {
+        if !self.fits(original, &sol) {
             return sol;
         }
         for (b, red) in self.blocks.iter().enumerate() {
-            let (Some(red), Some(x), Some(s)) = (red, sol.x_blocks.get(b), sol.s_blocks.get(b))
-            else {
+            let Some(red) = red else {
                 continue;
             };
-            if x.nrows() != red.lift.ncols()
-                || s.nrows() != red.lift.ncols()
-                || original.blocks[b] != red.lift.nrows()
-            {
+            sol.x_blocks[b] = congruence(&red.lift, &sol.x_blocks[b]);
+            let Some(s) = sol.s_blocks.get(b) else {
                 continue;
-            }
-            let x_full = congruence(&red.lift, x);
+            };
             let s_full = if sol.status == SdpStatus::Infeasible {
                 congruence(&red.basis, s)
             } else {
@@ -209,7 +230,6 @@ impl RangeReduction {
                 let n = z.nrows();
                 Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)])
             };
-            sol.x_blocks[b] = x_full;
             sol.s_blocks[b] = s_full;
         }
         sol
@@ -291,15 +311,20 @@ fn fast_norm(v: &[f64]) -> f64 {
 }
 
 /// [`frobenius_norm`] in closed form for a matrix of at most one entry and one term
-/// E + w·sym(abᵀ): ‖E‖² + 2w⟨E, sym(abᵀ)⟩ + w²·½(‖a‖²‖b‖² + (a·b)²). None when the sums
-/// are not finite or the entry and the term cancel to below 1e-8 of their size (the general
-/// routine's scaled sums handle those).
+/// E + w·sym(abᵀ): ‖E‖² + 2w⟨E, sym(abᵀ)⟩ + w²·½(‖a‖²‖b‖² + (a·b)²). None when a value or a
+/// squared factor norm is outside [1e-60, 1e60] (where a product of the sums could lose digits
+/// to underflow; the general routine scales the factors first), when the result is not finite
+/// or when the entry and the term cancel to below 1e-8 of their size.
 fn small_frobenius_norm(a: &SymMatrix) -> Option<f64> {
     if a.entries.len() > 1 || a.low_rank.len() > 1 {
         return None;
     }
+    let safe = |x: f64| (1e-60..=1e60).contains(&x.abs());
     let (mut e2, mut cross, mut t2) = (0.0, 0.0, 0.0);
     if let Some(&(i, j, v)) = a.entries.first() {
+        if !safe(v) {
+            return None;
+        }
         e2 = if i == j { v * v } else { 2.0 * v * v };
         if let Some(t) = a.low_rank.first() {
             cross =
@@ -309,6 +334,9 @@ fn small_frobenius_norm(a: &SymMatrix) -> Option<f64> {
     }
     if let Some(t) = a.low_rank.first() {
         let (aa, bb, ab) = (dot(&t.a, &t.a), dot(&t.b, &t.b), dot(&t.a, &t.b));
+        if !(safe(t.weight) && safe(aa) && safe(bb)) {
+            return None;
+        }
         t2 = t.weight * t.weight * 0.5 * (aa * bb + ab * ab);
     }
     let s = e2 + cross + t2;
@@ -318,8 +346,8 @@ fn small_frobenius_norm(a: &SymMatrix) -> Option<f64> {
 
 /// out[d] = Σ_c f[rest[c]]·basis[d][c] for every d, each summed in the order of c from −0 as
 /// a plain `sum` would; f's part on `rest` is gathered into `buf` first, and four sums run
-/// side by side (one at a time, each waited on its additions). A part that is zero gives
-/// zeros without the products.
+/// side by side, since one sum alone stalls on the latency of each of its additions. A part
+/// that is zero gives zeros without the products.
 fn rest_dots(f: &[f64], rest: &[usize], basis: &[Vec<f64>], buf: &mut Vec<f64>, out: &mut [f64]) {
     buf.clear();
     buf.extend(rest.iter().map(|&j| f[j]));
@@ -418,9 +446,10 @@ fn reduce_block(
     // the remaining coordinates.
     let mut dirs: Vec<Vec<f64>> = Vec::new();
     let mut r = vec![0.0; nr];
-    // Factors already seen on the remaining coordinates, by a hash of their bits: a repeat
-    // (a row's factor that the complementarity row uses again) is in R already.
-    let mut seen: Vec<(u64, &[f64])> = Vec::new();
+    // The first factor seen with each hash of its bits on the remaining coordinates: a repeat
+    // (a row's factor that the complementarity row uses again) is in R already. A hash shared
+    // by different factors only means the later one is orthogonalized as usual.
+    let mut seen: HashMap<u64, &[f64]> = HashMap::new();
     for con in &problem.constraints {
         for f in factors(&con.a_blocks[b]) {
             if dirs.len() == nr {
@@ -432,10 +461,13 @@ fn reduce_block(
             let key = r.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
                 (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
             });
-            if seen.iter().any(|&(k, g)| k == key && rest.iter().all(|&j| g[j] == f[j])) {
-                continue;
+            match seen.get(&key) {
+                Some(g) if rest.iter().all(|&j| g[j] == f[j]) => continue,
+                Some(_) => {}
+                None => {
+                    seen.insert(key, f);
+                }
             }
-            seen.push((key, f));
             // Relative to the factor's part off the unit coordinates: however small that part
             // is next to the rest of the factor, a new direction in it belongs to R.
             let r_norm = norm(&r);
@@ -507,8 +539,8 @@ fn reduce_block(
     let c_nn = nb.transpose() * &cn;
     let c_nt = cn.transpose() * &t;
     let c_tt = t.transpose() * &c * &t;
-    // λ_min(C_NN) > τ exactly when C_NN − τI has a Cholesky factor: a factorization in place
-    // of the eigen-decomposition took 81 → 74 µs off the reduction of Proposition 1.
+    // λ_min(C_NN) > τ exactly when C_NN − τI has a Cholesky factor, a fraction of an
+    // eigen-decomposition's work.
     let tau = DEFINITE * cmax.max(f64::MIN_POSITIVE);
     let shifted = Mat::from_fn(out, out, |i, j| c_nn[(i, j)] - if i == j { tau } else { 0.0 });
     if shifted.llt(Side::Lower).is_err() {

@@ -87,9 +87,15 @@ impl SdpSolution {
     }
 
     /// Recomputes the objectives and residuals of the current point against `problem`.
-    /// A point of other shapes than `problem`'s ([`SdpSolution::check_shapes`]) is a
-    /// [`RelaxError::Shape`] and leaves the solution unchanged.
+    /// A malformed `problem` ([`SdpProblem::validate`]) or a point of other shapes than its
+    /// ([`SdpSolution::check_shapes`]) is an error and leaves the solution unchanged.
     pub fn evaluate(&mut self, problem: &SdpProblem) -> Result<(), RelaxError> {
+        problem.validate()?;
+        self.evaluate_valid(problem)
+    }
+
+    /// [`Self::evaluate`] on a `problem` known to pass [`SdpProblem::validate`].
+    pub(crate) fn evaluate_valid(&mut self, problem: &SdpProblem) -> Result<(), RelaxError> {
         self.check_shapes(problem)?;
         self.primal_objective = problem.objective(&self.x_blocks, &self.x_lin);
         self.dual_objective = dual_objective(problem, &self.y);
@@ -172,9 +178,10 @@ pub fn dual_objective(problem: &SdpProblem, y: &[f64]) -> f64 {
     d
 }
 
-/// The residuals Rp, Rd, Rg of a solution (see [`Residuals`]); a [`RelaxError::Shape`] for
-/// a point of other shapes than `problem`'s ([`SdpSolution::check_shapes`]).
+/// The residuals Rp, Rd, Rg of a solution (see [`Residuals`]); an error for a malformed
+/// `problem` or a point of other shapes than its ([`SdpSolution::check_shapes`]).
 pub fn residuals(problem: &SdpProblem, sol: &SdpSolution) -> Result<Residuals, RelaxError> {
+    problem.validate()?;
     sol.check_shapes(problem)?;
     Ok(residuals_of(problem, sol))
 }

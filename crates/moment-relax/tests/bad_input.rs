@@ -144,4 +144,59 @@ fn a_solution_of_other_shapes_is_an_error_not_a_panic() {
     let back = red.recover(&other, small.clone());
     assert_eq!(back.x_blocks[0].nrows(), 1);
     assert_eq!(back.primal_objective, small.primal_objective);
+    // A malformed problem is its validation error, not an index past its blocks.
+    let mut broken = p.clone();
+    broken.c_blocks.clear();
+    let mut sol = NativeIpm::default().solve(&p).unwrap();
+    assert!(matches!(sol.evaluate(&broken), Err(RelaxError::Shape { .. })));
+    assert!(residuals(&broken, &sol).is_err());
+    assert_eq!(red.recover(&broken, small.clone()).x_blocks[0].nrows(), 1, "unchanged");
+    // A solution without slack blocks (allowed: read as zeros) is lifted without S.
+    let mut no_s = small.clone();
+    no_s.s_blocks.clear();
+    let lifted = red.recover(&p, no_s);
+    assert_eq!(lifted.x_blocks[0].nrows(), 3);
+    assert!(lifted.s_blocks.is_empty());
+    assert!((lifted.primal_objective - small.primal_objective).abs() < 1e-7);
+}
+
+/// The chordal recovery returns a solution that does not fit the decomposed problem as it
+/// came (it indexed the clique blocks and panicked), and one without slacks gets no S.
+#[test]
+fn chordal_recovery_of_a_solution_of_other_shapes_is_unchanged() {
+    use moment_relax::{Chordal, ChordalOptions, SymMatrix};
+    // Side 4 with X₀₀ = 1 and a chain of rows on (0, 1), (1, 2), (2, 3): cliques of side 2.
+    let mut p = SdpProblem::new(vec![4], 0, 0);
+    for i in 0..4 {
+        p.c_blocks[0].add_entry(i, i, 1.0);
+    }
+    let mut one = SdpConstraint::new(&[4], 1.0, 1.0);
+    one.a_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(one);
+    for i in 0..3 {
+        let mut row = SdpConstraint::new(&[4], 0.5, 0.5);
+        row.a_blocks[0].add_entry(i, i + 1, 0.5);
+        p.constraints.push(row);
+    }
+    let opts = ChordalOptions { block_overhead: 0.0 };
+    let Some(ch) = Chordal::with_options(&p, &opts).unwrap() else {
+        panic!("the chain splits");
+    };
+    let whole = NativeIpm::default().solve(&p).unwrap();
+    // The original's solution does not fit the decomposed problem.
+    let back = ch.recover(&p, whole.clone());
+    assert_eq!(back.x_blocks.len(), whole.x_blocks.len());
+    assert_eq!(back.x_blocks[0].nrows(), 4);
+    assert_eq!(back.y, whole.y, "returned as it came");
+    let mut small = NativeIpm::default().solve(ch.problem()).unwrap();
+    small.s_blocks.clear();
+    let lifted = ch.recover(&p, small);
+    assert_eq!(lifted.x_blocks[0].nrows(), 4);
+    assert!(lifted.s_blocks.is_empty());
+    let mut wrong = p.clone();
+    wrong.blocks = vec![5];
+    wrong.c_blocks = vec![SymMatrix::zeros(5)];
+    let untouched = NativeIpm::default().solve(ch.problem()).unwrap();
+    let n_parts = untouched.x_blocks.len();
+    assert_eq!(ch.recover(&wrong, untouched).x_blocks.len(), n_parts, "other sides: unchanged");
 }

@@ -993,7 +993,8 @@ impl SdpProjection {
             && s.status != SdpStatus::Failed
         {
             s.unscale_block(0, &d);
-            // The scaled problem has the original's shapes, so the evaluation cannot fail.
+            // The scaled problem has the original's shapes; were the evaluation to fail, the
+            // figures would be the scaled solve's, and the solution is not used.
             if s.evaluate(sdp).is_ok() {
                 return (Some(s), true);
             }

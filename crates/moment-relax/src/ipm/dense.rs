@@ -580,8 +580,9 @@ mod tests {
     }
 
     /// The shortcut of [`max_step_within`] returns the cap exactly when the step reaches it
-    /// inside the cone, and otherwise the eigenvalue step: the same length as [`max_step`] up
-    /// to its relative 1e-7 (caps below, near and above the step to the boundary).
+    /// inside the cone, and otherwise the eigenvalue step: the same length as [`max_step`]
+    /// within 1e-6 relative (its λ_min bound is within 1e-7), for caps below, near and above
+    /// the step to the boundary.
     #[test]
     fn step_within_a_cap_is_the_eigenvalue_step_or_the_cap() {
         let mut rnd = uniform(11);

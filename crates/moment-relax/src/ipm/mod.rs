@@ -207,9 +207,9 @@ impl SdpSolver for NativeIpm {
             sol.iterations = iterations;
         }
         match (&reduction, &leaves) {
-            (Some(r), Some(l)) => sol = l.recover(problem, r.map_back(outer, sol)),
-            (Some(r), None) => sol = r.recover(problem, sol),
-            (None, Some(l)) => sol = l.recover(problem, sol),
+            (Some(r), Some(l)) => sol = l.recover_valid(problem, r.map_back(outer, sol)),
+            (Some(r), None) => sol = r.recover_valid(problem, sol),
+            (None, Some(l)) => sol = l.recover_valid(problem, sol),
             (None, None) => {}
         }
         if reduced {
@@ -570,8 +570,7 @@ impl IpmWorkspace {
         let mut since_best = 0;
         self.best.merit = f64::INFINITY;
         loop {
-            // Residuals and objectives (they need Q = WᵀXW, not the factorizations, which
-            // the iterate that converges then skips).
+            // Residuals and objectives (they need Q = WᵀXW, not the factorizations).
             self.gram_q();
             self.apply_gram_q(); // ax = 𝒜(X)
             let m = self.model.m();
@@ -638,6 +637,24 @@ impl IpmWorkspace {
                 status = SdpStatus::Optimal;
                 break;
             }
+            // Factor X and Z; both are kept strictly inside the cone by the step rule. An
+            // iterate that cannot be factored ends the loop before it is recorded or counted
+            // (as when the factorization came first); one that has converged is not factored.
+            let mut ok = true;
+            for bw in &mut self.bw {
+                ok &= dense::cholesky(&bw.x, &mut bw.lx, &mut self.scratch);
+                ok &= dense::cholesky(&bw.z, &mut bw.lz, &mut self.scratch);
+            }
+            if !ok {
+                status = SdpStatus::Failed;
+                break;
+            }
+            for bw in &mut self.bw {
+                dense::lower_inverse(&bw.lx, &mut bw.lxinv, &mut self.scratch);
+                dense::lower_inverse(&bw.lz, &mut bw.lzinv, &mut self.scratch);
+                dense::inverse_from_lower_inverse(&bw.lzinv, &mut bw.g);
+            }
+            self.gram_p();
             let merit = pinf.max(dinf).max(gap);
             self.cur_parts = (pinf, dinf, gap);
             if self.history.len() < self.history.capacity() {
@@ -700,22 +717,6 @@ impl IpmWorkspace {
             let near = gap <= s.refine_below || pinf <= s.refine_below;
             self.refine_steps = if near { KKT_REFINE_STEPS } else { 0 };
 
-            // Factor X and Z; both are kept strictly inside the cone by the step rule.
-            let mut ok = true;
-            for bw in &mut self.bw {
-                ok &= dense::cholesky(&bw.x, &mut bw.lx, &mut self.scratch);
-                ok &= dense::cholesky(&bw.z, &mut bw.lz, &mut self.scratch);
-            }
-            if !ok {
-                status = SdpStatus::Failed;
-                break;
-            }
-            for bw in &mut self.bw {
-                dense::lower_inverse(&bw.lx, &mut bw.lxinv, &mut self.scratch);
-                dense::lower_inverse(&bw.lz, &mut bw.lzinv, &mut self.scratch);
-                dense::inverse_from_lower_inverse(&bw.lzinv, &mut bw.g);
-            }
-            self.gram_p();
             // Schur complement and its factorization.
             if !self.assemble_and_factor() {
                 status = SdpStatus::Failed;
@@ -1269,7 +1270,8 @@ impl IpmWorkspace {
     ///
     /// The linear part goes first: a block that stays inside its cone up to the smallest
     /// length found so far (one Cholesky attempt) cannot shorten the step, and skips its
-    /// eigenvalue (two products and a tridiagonalization, ≈ 6 times the attempt). On the 60
+    /// eigenvalue (two products, a tridiagonalization and Laguerre's method: ≈ 5.6 µs at side
+    /// 17 on this project's machine, against ≈ 0.9 µs for the attempt). On the 60
     /// public pivoting relaxations the dual step is a full one in 288 of the 956 iterations
     /// (Proposition 1) and 263 of 965 (Proposition 2), the primal one in 33 and 3.
     fn step_lengths(&mut self, fraction: f64) -> (f64, f64) {
