@@ -579,6 +579,28 @@ mod tests {
         }
     }
 
+    /// A random X = GGᵀ + 0.1·I, a symmetric direction of size `amp`·n, and X's L⁻¹ (with the
+    /// scratch it was computed in), for the step-length tests.
+    fn step_case(
+        rnd: &mut impl FnMut() -> f64,
+        n: usize,
+        amp: f64,
+    ) -> (Mat<f64>, Mat<f64>, Mat<f64>, Scratch) {
+        let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+        let x = Mat::<f64>::from_fn(n, n, |i, j| {
+            (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>() + if i == j { 0.1 } else { 0.0 }
+        });
+        let h = Mat::<f64>::from_fn(n, n, |_, _| rnd());
+        let a = amp * n as f64;
+        let dx = Mat::<f64>::from_fn(n, n, |i, j| a * (h[(i, j)] + h[(j, i)]));
+        let mut s = Scratch::new(n, 1);
+        let mut l = Mat::<f64>::zeros(n, n);
+        assert!(cholesky(&x, &mut l, &mut s));
+        let mut linv = Mat::<f64>::zeros(n, n);
+        lower_inverse(&l, &mut linv, &mut s);
+        (x, dx, linv, s)
+    }
+
     /// The shortcut of [`max_step_within`] returns the cap exactly when the step reaches it
     /// inside the cone, and otherwise the eigenvalue step: the same length as [`max_step`]
     /// within 1e-6 relative (its λ_min bound is within 1e-7), for caps below, near and above
@@ -588,19 +610,7 @@ mod tests {
         let mut rnd = uniform(11);
         for n in [1, 3, 17, 25] {
             for trial in 0..8 {
-                let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
-                let x = Mat::<f64>::from_fn(n, n, |i, j| {
-                    (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
-                        + if i == j { 0.1 } else { 0.0 }
-                });
-                let h = Mat::<f64>::from_fn(n, n, |_, _| rnd());
-                let amp = 0.3 * (1 + trial) as f64 * n as f64;
-                let dx = Mat::<f64>::from_fn(n, n, |i, j| amp * (h[(i, j)] + h[(j, i)]));
-                let mut s = Scratch::new(n, 1);
-                let mut l = Mat::<f64>::zeros(n, n);
-                assert!(cholesky(&x, &mut l, &mut s));
-                let mut linv = Mat::<f64>::zeros(n, n);
-                lower_inverse(&l, &mut linv, &mut s);
+                let (x, dx, linv, mut s) = step_case(&mut rnd, n, 0.3 * (1 + trial) as f64);
                 let exact = max_step(&linv, &dx, &mut s, f64::INFINITY);
                 // A direction that never leaves the cone (exact = ∞) is capped wherever.
                 let caps = if exact.is_finite() {
@@ -632,20 +642,8 @@ mod tests {
         let mut rnd = uniform(5);
         for n in [1, 2, 5, 25, 35] {
             for trial in 0..6 {
-                let g = Mat::<f64>::from_fn(n, n, |_, _| rnd());
-                let x = Mat::<f64>::from_fn(n, n, |i, j| {
-                    (0..n).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
-                        + if i == j { 0.1 } else { 0.0 }
-                });
-                let h = Mat::<f64>::from_fn(n, n, |_, _| rnd());
                 // Larger trials push dX towards the boundary within α < 1.
-                let amp = 0.5 * (1 + trial) as f64 * n as f64;
-                let dx = Mat::<f64>::from_fn(n, n, |i, j| amp * (h[(i, j)] + h[(j, i)]));
-                let mut s = Scratch::new(n, 1);
-                let mut l = Mat::<f64>::zeros(n, n);
-                assert!(cholesky(&x, &mut l, &mut s));
-                let mut linv = Mat::<f64>::zeros(n, n);
-                lower_inverse(&l, &mut linv, &mut s);
+                let (x, dx, linv, mut s) = step_case(&mut rnd, n, 0.5 * (1 + trial) as f64);
                 let exact = max_step(&linv, &dx, &mut s, 1.0);
                 for levels in [1, 4, 8] {
                     let lo = max_step_coarse(&x, &dx, &mut s, 1.0, levels);
