@@ -110,6 +110,10 @@ impl SymMatrix {
     }
 
     /// tr(A X) for a dense symmetric X.
+    ///
+    /// # Panics
+    /// If X is smaller than the matrix's side. [`crate::SdpSolution::evaluate`] checks a
+    /// point's shapes against a problem first and reports a mismatch as an error.
     pub fn dot(&self, x: &Mat<f64>) -> f64 {
         let mut s = 0.0;
         for &(i, j, v) in &self.entries {
@@ -240,6 +244,10 @@ impl SdpConstraint {
     }
 
     /// Σ_b tr(A_b X_b) + a_linᵀ x.
+    ///
+    /// # Panics
+    /// If a block of X is smaller than the constraint's or `x_lin` is shorter than a linear
+    /// index (see [`SymMatrix::dot`] for the checked route).
     pub fn eval(&self, x_blocks: &[Mat<f64>], x_lin: &[f64]) -> f64 {
         let mut s: f64 = self.a_blocks.iter().zip(x_blocks).map(|(a, x)| a.dot(x)).sum();
         for &(k, v) in &self.a_lin {
@@ -336,6 +344,10 @@ impl SdpProblem {
     }
 
     /// Σ_b tr(C_b X_b) + c_linᵀ x + offset.
+    ///
+    /// # Panics
+    /// If a block of X is smaller than the problem's (see [`SymMatrix::dot`] for the checked
+    /// route).
     pub fn objective(&self, x_blocks: &[Mat<f64>], x_lin: &[f64]) -> f64 {
         let s: f64 = self.c_blocks.iter().zip(x_blocks).map(|(c, x)| c.dot(x)).sum();
         s + self.c_lin.iter().zip(x_lin).map(|(c, x)| c * x).sum::<f64>() + self.offset
