@@ -247,7 +247,7 @@ impl SdpConstraint {
     ///
     /// # Panics
     /// If a block of X is smaller than the constraint's or `x_lin` is shorter than a linear
-    /// index (see [`SymMatrix::dot`] for the checked route).
+    /// index ([`crate::SdpSolution::evaluate`] checks shapes first).
     pub fn eval(&self, x_blocks: &[Mat<f64>], x_lin: &[f64]) -> f64 {
         let mut s: f64 = self.a_blocks.iter().zip(x_blocks).map(|(a, x)| a.dot(x)).sum();
         for &(k, v) in &self.a_lin {
@@ -346,8 +346,8 @@ impl SdpProblem {
     /// Σ_b tr(C_b X_b) + c_linᵀ x + offset.
     ///
     /// # Panics
-    /// If a block of X is smaller than the problem's (see [`SymMatrix::dot`] for the checked
-    /// route).
+    /// If a block of X is smaller than the problem's ([`crate::SdpSolution::evaluate`] checks
+    /// shapes first).
     pub fn objective(&self, x_blocks: &[Mat<f64>], x_lin: &[f64]) -> f64 {
         let s: f64 = self.c_blocks.iter().zip(x_blocks).map(|(c, x)| c.dot(x)).sum();
         s + self.c_lin.iter().zip(x_lin).map(|(c, x)| c * x).sum::<f64>() + self.offset
