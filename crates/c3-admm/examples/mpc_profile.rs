@@ -7,13 +7,7 @@
 //! `cargo run -p c3-admm --release --example mpc_profile -- [ROUNDS]`
 #![allow(clippy::print_stdout)]
 
-use c3_admm::{BlockWeights, C3Costs, C3Options, C3Problem, C3Solver};
-use faer::Mat;
-use lcs_model::{Lcs, LcsData};
-
-fn diag(v: &[f64]) -> Mat<f64> {
-    Mat::from_fn(v.len(), v.len(), |i, j| if i == j { v[i] } else { 0.0 })
-}
+mod common;
 
 /// Thread CPU time in seconds (Linux `/proc/thread-self/schedstat`), wall time elsewhere.
 fn cpu_seconds(start: std::time::Instant) -> f64 {
@@ -25,32 +19,8 @@ fn cpu_seconds(start: std::time::Instant) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rounds: usize = std::env::args().nth(1).map_or(Ok(20), |s| s.parse())?;
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/pivot_lcs_public.json");
-    #[derive(serde::Deserialize)]
-    struct Point {
-        #[serde(flatten)]
-        lcs: LcsData,
-        x: Vec<f64>,
-    }
-    let raw: Vec<Point> = serde_json::from_str(&std::fs::read_to_string(path)?)?;
-    let points: Vec<(Lcs, Vec<f64>)> = raw
-        .into_iter()
-        .map(|p| Ok((Lcs::from_data(&p.lcs)?, p.x)))
-        .collect::<Result<_, lcs_model::LcsError>>()?;
-    let q = diag(&[100.0, 11.0, 100.0, 9.0, 100.0, 11.0, 50.0, 1.0, 50.0, 1.0]);
-    let costs = C3Costs::uniform(q.clone(), diag(&[0.01; 4]), q, 10, 1.0)?;
-    let target =
-        vec![0.0, 0.0, 2f64.sqrt(), 0.0, std::f64::consts::FRAC_PI_4, 0.0, 0.9, 0.0, 0.9, 0.0];
-    let problem = C3Problem::new(vec![points[0].0.clone()], costs)?.with_target(vec![target])?;
-    let options = C3Options {
-        admm_iter: 5,
-        rho_scale: 1.1,
-        g: BlockWeights::scalars(0.02, 0.02, 0.02, 0.02),
-        u: BlockWeights::scalars(1000.0, 1.0, 1.0, 1.0),
-        scale_lcs: false,
-        ..C3Options::default()
-    };
-    let mut solver = C3Solver::new(problem, options)?;
+    let points = common::pivot_points()?;
+    let mut solver = common::pivot_solver(points[0].0.clone())?;
     let (mut nodes, mut digest, mut max_u) = (0usize, 0.0f64, 0.0f64);
     let start = std::time::Instant::now();
     let t0 = cpu_seconds(start);
