@@ -4,7 +4,7 @@
 
 mod support;
 
-use bnb_miqp::{CcProblem, CcSolver};
+use bnb_miqp::{BigMSolver, CcProblem, CcSolver};
 use c3_admm::projection::sdp::{SdpProjection, SdpProjectionSettings, SdpRelaxationKind};
 use c3_admm::{BnbSettings, Projection, ProjectionMethod, ProjectionProblem, ProjectionStatus};
 use faer::Mat;
@@ -28,6 +28,20 @@ fn check(
     kind: SdpRelaxationKind,
     what: &str,
 ) -> Result<(), String> {
+    check_against(p, opt, opt, kind, what)
+}
+
+/// [`check`] with the optimum the rounded point is compared with (`opt`, the complementarity
+/// problem's) apart from the one the lower bound is compared with (`bound_opt`): `sdp-miqp`
+/// relaxes the big-M model, whose optimum is larger when every best complementary point has
+/// a λᵢ or wᵢ above M.
+fn check_against(
+    p: &ProjectionProblem,
+    opt: f64,
+    bound_opt: f64,
+    kind: SdpRelaxationKind,
+    what: &str,
+) -> Result<(), String> {
     let mut proj = SdpProjection::new(p.setup().clone(), kind, SdpProjectionSettings::default())
         .map_err(|e| format!("{what}: setup {e}"))?;
     let rep = proj.solve(p.z());
@@ -45,8 +59,9 @@ fn check(
     let lb = rep
         .lower_bound
         .ok_or_else(|| format!("{what} {kind:?}: no lower bound ({:?})", rep.sdp_status))?;
-    if lb > opt + tol {
-        return Err(format!("{what} {kind:?}: lower bound {lb} above the optimum {opt}"));
+    let bound_tol = 1e-7 * (1.0 + bound_opt.abs());
+    if lb > bound_opt + bound_tol {
+        return Err(format!("{what} {kind:?}: lower bound {lb} above the optimum {bound_opt}"));
     }
     let eta = rep.eta.ok_or("no η")?;
     let expect = (rep.objective - lb) / (1.0 + lb.abs() + rep.objective.abs());
@@ -149,11 +164,27 @@ proptest! {
         let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
         let mut solver = CcSolver::new(&CcProblem { u, a, b, pairs }, BnbSettings::default()).expect("B&B");
         let sol = solver.solve(p.z()).expect("B&B").clone();
+        // The big-M model that `sdp-miqp` relaxes, solved exactly: with M = 1000 it can cut
+        // off every complementary point (one generated problem needs λ₁ ≥ 2067), and then
+        // the relaxation owes no bound.
+        let (a, b, pairs) = s.complementarity_rows();
+        let u = Mat::from_fn(nz, nz, |i, j| s.u[(i, j)]);
+        let mut big_m = BigMSolver::new(&CcProblem { u, a, b, pairs }, s.big_m, BnbSettings::default())
+            .expect("big-M B&B");
+        let capped = big_m.solve(p.z()).expect("big-M B&B").objective;
         for kind in KINDS {
             let mut proj = SdpProjection::new(s.clone(), kind, SdpProjectionSettings::default()).expect("setup");
             let rep = proj.solve(p.z());
-            if sol.objective.is_finite() {
-                check(&p, sol.objective, kind, "random").map_err(TestCaseError::fail)?;
+            if sol.objective.is_finite() && kind == SdpRelaxationKind::Miqp && !capped.is_finite() {
+                // No capped point: only the rounded point is checked.
+                if rep.status.is_success() {
+                    let (comp, feas) = s.violations(&rep.delta);
+                    prop_assert!(comp <= 1e-9 && feas <= 1e-9, "Miqp: δ̂ not complementary/feasible");
+                    prop_assert!(rep.objective >= sol.objective - 1e-7 * (1.0 + sol.objective.abs()));
+                }
+            } else if sol.objective.is_finite() {
+                let bound_opt = if kind == SdpRelaxationKind::Miqp { capped } else { sol.objective };
+                check_against(&p, sol.objective, bound_opt, kind, "random").map_err(TestCaseError::fail)?;
             } else {
                 // No complementary point: the SDP methods must not claim one.
                 prop_assert!(!rep.status.is_success(), "{kind:?} claims a point on an infeasible problem");
