@@ -157,8 +157,12 @@ fn bench_group(c: &mut Criterion, label: &str, sdps: &[SdpProblem], chordal: boo
     let previous =
         IpmSettings { rescue_centering: false, refine_below: f64::MAX, ..IpmSettings::default() };
     bench_solver(&mut g, label, "native-previous", &mut NativeIpm::new(previous), sdps);
-    let whole =
-        IpmSettings { reduce_range: false, eliminate_leaves: false, ..IpmSettings::default() };
+    let whole = IpmSettings {
+        reduce_range: false,
+        eliminate_leaves: false,
+        eliminate_linear: false,
+        ..IpmSettings::default()
+    };
     bench_solver(&mut g, label, "native-whole", &mut NativeIpm::new(whole), sdps);
     if chordal {
         let mut ch = ChordalSolver { inner: NativeIpm::default(), options: Default::default() };

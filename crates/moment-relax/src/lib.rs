@@ -5,6 +5,7 @@ mod chordal;
 #[cfg(feature = "clarabel")]
 mod clarabel_backend;
 mod error;
+mod fourier;
 mod ipm;
 mod leaf;
 mod moment;
@@ -23,6 +24,7 @@ pub use chordal::{Chordal, ChordalOptions, ChordalSolver, DEFAULT_BLOCK_OVERHEAD
 #[cfg(feature = "clarabel")]
 pub use clarabel_backend::{ClarabelBackend, smat, svec, svec_index};
 pub use error::RelaxError;
+pub use fourier::LinearElimination;
 pub use ipm::{IpmSettings, IpmWorkspace, IterationInfo, NativeIpm};
 pub use leaf::LeafElimination;
 pub use moment::{FlatExtension, MomentMatrix};

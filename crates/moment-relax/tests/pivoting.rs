@@ -80,14 +80,18 @@ fn proposition_1_bounds_the_exact_projection_optimum() {
 /// The rescue fires on some of them, and only where its step is the longer one.
 #[test]
 fn the_centering_rescue_fires_and_keeps_the_optimum() {
-    use moment_relax::{IpmSettings, IpmWorkspace, LeafElimination, RangeReduction};
+    use moment_relax::{
+        IpmSettings, IpmWorkspace, LeafElimination, LinearElimination, RangeReduction,
+    };
     let data = pivot::load();
     let hand = data.iter().map(pivot::Projection::hand_built);
-    // Proposition 2 as the native solver sees it by default: leaves out, range reduced.
+    // Proposition 2 as the native solver sees it by default: leaves out, indicators
+    // projected out, range reduced.
     let prop2 = data.iter().map(|p| {
         let sdp = p.prop2();
         let leafless = LeafElimination::new(&sdp).unwrap().problem().clone();
-        RangeReduction::new(&leafless).unwrap().problem().clone()
+        let projected = LinearElimination::new(&leafless).unwrap().problem().clone();
+        RangeReduction::new(&projected).unwrap().problem().clone()
     });
     let public = hand.chain(prop2).map(|p| (p, true));
     let random = (0..60).map(|seed| (common::random_sdp(seed), false));

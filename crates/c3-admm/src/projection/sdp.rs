@@ -287,6 +287,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         retry_scaled: Option<bool>,
         scale_objective: Option<bool>,
         eliminate_leaves: Option<bool>,
+        eliminate_linear: Option<bool>,
         rescue_centering: Option<bool>,
         refine_below: Option<f64>,
         #[serde(flatten)]
@@ -299,6 +300,7 @@ fn ipm_from_file<'de, D: serde::Deserializer<'de>>(d: D) -> Result<IpmSettings, 
         retry_scaled: s.retry_scaled.unwrap_or(false),
         scale_objective: s.scale_objective.unwrap_or(true),
         eliminate_leaves: s.eliminate_leaves.unwrap_or(false),
+        eliminate_linear: s.eliminate_linear.unwrap_or(false),
         rescue_centering: s.rescue_centering.unwrap_or(false),
         refine_below: s.refine_below.unwrap_or(f64::MAX),
         ..s.rest
@@ -318,6 +320,7 @@ impl Default for SdpSettings {
                 retry_scaled: false,
                 scale_objective: true,
                 eliminate_leaves: false,
+                eliminate_linear: false,
                 rescue_centering: false,
                 refine_below: f64::MAX,
                 ..IpmSettings::default()

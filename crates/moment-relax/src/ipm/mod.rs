@@ -70,6 +70,12 @@ pub struct IpmSettings {
     /// outcome (iterations and time of every attempt reported). [`IpmWorkspace`] ignores it.
     /// Default true.
     pub eliminate_leaves: bool,
+    /// In [`NativeIpm`]'s solve, after [`IpmSettings::eliminate_leaves`], project out the
+    /// nonnegative variables without cost that [`crate::LinearElimination`] removes (each
+    /// pair of a lower and an upper bound on one becomes a row without it), an exact
+    /// reformulation whose solution is mapped back; the fallback to the original problem is
+    /// that of [`IpmSettings::eliminate_leaves`]. [`IpmWorkspace`] ignores it. Default true.
+    pub eliminate_linear: bool,
     /// In the end game (once the best iterate meets the loose tolerances that would make it
     /// [`SdpStatus::Inaccurate`]), when the predictor–corrector step is shorter than 0.1 in
     /// the primal or the dual space, also compute a centering step (σ = 1, no second-order
@@ -104,6 +110,7 @@ impl Default for IpmSettings {
             retry_scaled: true,
             reduce_range: true,
             eliminate_leaves: true,
+            eliminate_linear: true,
             rescue_centering: true,
             refine_below: 1e-6,
         }
@@ -183,15 +190,21 @@ impl SdpSolver for NativeIpm {
             None
         };
         let outer = leaves.as_ref().map_or(problem, |l| l.problem());
-        let reduction = if self.settings.reduce_range {
-            crate::RangeReduction::new_validated(outer)
+        let linear = if self.settings.eliminate_linear {
+            crate::LinearElimination::new_validated(outer)
         } else {
             None
         };
-        let inner = reduction.as_ref().map_or(outer, |r| r.problem());
+        let middle = linear.as_ref().map_or(outer, |l| l.problem());
+        let reduction = if self.settings.reduce_range {
+            crate::RangeReduction::new_validated(middle)
+        } else {
+            None
+        };
+        let inner = reduction.as_ref().map_or(middle, |r| r.problem());
         // The reductions build valid problems from a valid one.
         let mut sol = IpmWorkspace::new_validated(inner, &self.settings).solve();
-        let reduced = reduction.is_some() || leaves.is_some();
+        let reduced = reduction.is_some() || linear.is_some() || leaves.is_some();
         // The reduced problem is retried before the original is tried as given (below): over
         // the 60 public Proposition 2 relaxations both orders cost the same (2.24 and 2.23 ms
         // per solve), and the retry stays at the reduced side.
@@ -206,11 +219,23 @@ impl SdpSolver for NativeIpm {
             }
             sol.iterations = iterations;
         }
-        match (&reduction, &leaves) {
-            (Some(r), Some(l)) => sol = l.recover_valid(problem, r.map_back(outer, sol)),
-            (Some(r), None) => sol = r.recover_valid(problem, sol),
-            (None, Some(l)) => sol = l.recover_valid(problem, sol),
-            (None, None) => {}
+        // Each map leads to the next one's reduced problem; the last evaluates on `problem`.
+        if let Some(r) = &reduction {
+            sol = if linear.is_some() || leaves.is_some() {
+                r.map_back(middle, sol)
+            } else {
+                r.recover_valid(problem, sol)
+            };
+        }
+        if let Some(l) = &linear {
+            sol = if leaves.is_some() {
+                l.map_back(outer, sol)
+            } else {
+                l.recover_valid(problem, sol)
+            };
+        }
+        if let Some(l) = &leaves {
+            sol = l.recover_valid(problem, sol);
         }
         if reduced {
             // The residuals are the original problem's now: an optimum that misses the
@@ -230,6 +255,7 @@ impl SdpSolver for NativeIpm {
             if sol.status != SdpStatus::Optimal {
                 let plain = NativeIpm::new(IpmSettings {
                     eliminate_leaves: false,
+                    eliminate_linear: false,
                     reduce_range: false,
                     ..self.settings.clone()
                 })
@@ -882,13 +908,30 @@ impl IpmWorkspace {
         self.y.fill(0.0);
     }
 
-    /// Rows of unit norm: ξ = max(10, √n, n(1 + maxᵢ|bᵢ|)/2), η = max(10, √n, ‖C‖),
-    /// ξ_l = max(10, 1 + maxᵢ|bᵢ|), η_l = 10.
+    /// Rows of unit norm: ξ = max(10, √n, n(1 + maxᵢ dᵢ)/2), η = max(10, √n, ‖C‖),
+    /// ξ_l = max(10, 1 + maxᵢ|bᵢ|), η_l = 10, where dᵢ = |bᵢ| for an equality and the part of
+    /// a one-sided bound that X = 0 violates (bᵢ⁺ for a lower bound, bᵢ⁻ for an upper one).
+    /// A bound that X = 0 already meets asks nothing of X: a big-M row M − g − λ ≥ 0 reads
+    /// tr(A X) ≥ −M/‖A‖, and sizing X by that |bᵢ| ≈ 10³ took 30 iterations instead of 16
+    /// on the public pivoting projections' Proposition 2 with its indicators projected out
+    /// ([`crate::LinearElimination`]); Proposition 1 and Proposition 2 as given keep their
+    /// iterates (their largest dᵢ is X₀₀ = 1's).
     fn initial_point_unit_rows(&mut self) {
         let bmax = self.model.b.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        // What the rows ask of X: an equality its |bᵢ|, a one-sided row only a bound that
+        // X = 0 misses (a lower bound above 0, an upper one below); its slack takes the rest.
+        let mut demand = 0.0_f64;
+        for (i, &bi) in self.model.b.iter().enumerate() {
+            let d = match self.model.slack_of_row[i] {
+                None => bi.abs(),
+                // The slack enters as −s for a lower bound and +s for an upper one.
+                Some(k) => self.model.lp_cols[k].first().map_or(bi.abs(), |&(_, c)| -c * bi),
+            };
+            demand = demand.max(d);
+        }
         for (bw, bm) in self.bw.iter_mut().zip(&self.model.blocks) {
             let n = bm.n as f64;
-            let xi = 10.0_f64.max(n.sqrt()).max(n * (1.0 + bmax) / 2.0);
+            let xi = 10.0_f64.max(n.sqrt()).max(n * (1.0 + demand) / 2.0);
             let eta = 10.0_f64.max(n.sqrt()).max(dense::norm2(&bm.c).sqrt());
             set_scaled_identity(&mut bw.x, xi);
             set_scaled_identity(&mut bw.z, eta);

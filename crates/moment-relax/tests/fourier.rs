@@ -1,0 +1,300 @@
+//! The Fourier–Motzkin elimination of linear variables (`LinearElimination`,
+//! `IpmSettings::eliminate_linear`, on by default in `NativeIpm`): hand-checked small cases
+//! (the projected rows, the recovered variable and multipliers), random big-M relaxations
+//! whose indicators are projected out (the reduced solve gives the whole solve's value, and
+//! the solution mapped back is a primal–dual solution of the original: residuals there,
+//! X ⪰ 0, C − 𝒜ᵀy ⪰ 0, s_lin ≥ 0), the public pivoting Proposition 2 (51 rows become 31),
+//! and the variables that must be kept.
+
+mod common;
+
+use faer::{Mat, Side};
+use moment_relax::{
+    AffineForm, IpmSettings, LeafElimination, LinearElimination, NativeIpm, Polynomial, Pop,
+    Relaxation, SdpConstraint, SdpProblem, SdpSolution, SdpSolver, SdpStatus,
+};
+use proptest::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use common::pivot;
+
+fn solve(p: &SdpProblem, eliminate_linear: bool) -> SdpSolution {
+    let settings = IpmSettings { eliminate_linear, ..IpmSettings::default() };
+    NativeIpm::new(settings).solve(p).expect("valid SDP")
+}
+
+fn min_eig(m: &Mat<f64>) -> f64 {
+    if m.nrows() == 0 {
+        return 0.0;
+    }
+    m.self_adjoint_eigen(Side::Lower).expect("eigen").S()[0]
+}
+
+fn max_abs(m: &Mat<f64>) -> f64 {
+    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].abs())).fold(0.0, f64::max)
+}
+
+/// C − Σ yᵢAᵢ of block b.
+fn dual_slack(p: &SdpProblem, y: &[f64], b: usize) -> Mat<f64> {
+    let mut s = p.c_blocks[b].to_dense();
+    for (con, &yi) in p.constraints.iter().zip(y) {
+        con.a_blocks[b].add_scaled_to(&mut s, -yi);
+    }
+    s
+}
+
+/// c_lin − Σ yᵢ a_{i,lin}.
+fn lin_slack(p: &SdpProblem, y: &[f64]) -> Vec<f64> {
+    let mut s = p.c_lin.clone();
+    for (con, &yi) in p.constraints.iter().zip(y) {
+        for &(k, v) in &con.a_lin {
+            s[k] -= yi * v;
+        }
+    }
+    s
+}
+
+/// The solves with and without the elimination agree, and the mapped-back solution is a
+/// primal–dual solution of `p`.
+fn agree(p: &SdpProblem, what: &str) -> Result<(), String> {
+    let whole = solve(p, false);
+    let reduced = solve(p, true);
+    if whole.status != SdpStatus::Optimal || reduced.status != SdpStatus::Optimal {
+        return Err(format!(
+            "{what}: status {:?} whole, {:?} reduced",
+            whole.status, reduced.status
+        ));
+    }
+    let (a, b) = (whole.primal_objective, reduced.primal_objective);
+    if (a - b).abs() > 1e-6 * (1.0 + a.abs()) {
+        return Err(format!("{what}: value {a} whole, {b} reduced"));
+    }
+    let r = reduced.residuals;
+    if r.primal > 1e-6 || r.dual > 1e-6 || r.gap > 1e-6 {
+        return Err(format!("{what}: residuals on the original {r:?}"));
+    }
+    if reduced.x_lin.len() != p.n_lin() || reduced.y.len() != p.constraints.len() {
+        return Err(format!("{what}: shapes of x_lin or y"));
+    }
+    let xscale = 1.0 + reduced.x_lin.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if reduced.x_lin[..p.n_nonneg].iter().any(|&v| v < -1e-8 * xscale) {
+        return Err(format!("{what}: negative x_lin {:?}", reduced.x_lin));
+    }
+    let sl = lin_slack(p, &reduced.y);
+    let sscale = 1.0 + sl.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if sl[..p.n_nonneg].iter().any(|&v| v < -1e-6 * sscale) {
+        return Err(format!("{what}: negative c_lin − Bᵀy {sl:?}"));
+    }
+    for (k, x) in reduced.x_blocks.iter().enumerate() {
+        let scale = 1.0 + max_abs(x);
+        if min_eig(x) < -1e-8 * scale {
+            return Err(format!("{what}: λmin(X_{k}) = {}", min_eig(x)));
+        }
+        let s = dual_slack(p, &reduced.y, k);
+        let scale = 1.0 + max_abs(&s);
+        if min_eig(&s) < -1e-6 * scale {
+            return Err(format!("{what}: λmin(C − 𝒜ᵀy) = {} on block {k}", min_eig(&s)));
+        }
+    }
+    Ok(())
+}
+
+/// min (x − z)ᵀQ(x − z) over binaries s (no cost, s² = s) and x, with big-M rows
+/// M sᵢ ≥ gᵢ(x), M(1 − sᵢ) ≥ x_{i mod nx}, and (when `complementary`) gᵢ(x) ≥ 0 and
+/// x ≥ 0 (with gᵢ(0) ≥ 0, so that x = 0 is feasible), else x ≥ −2: the order-1
+/// relaxation, s first. With the sign rows every indicator
+/// projects to the one row M − gᵢ − x_{i mod nx} ≥ 0.
+fn big_m(seed: u64, complementary: bool) -> (SdpProblem, usize) {
+    let mut r = StdRng::seed_from_u64(seed);
+    let ns = r.random_range(1..=4);
+    let nx = r.random_range(ns.max(2)..=5);
+    let n = ns + nx;
+    let x = |i: usize| Polynomial::var((ns + i) as u16);
+    let z: Vec<f64> = (0..nx).map(|_| r.random_range(-2.0..2.0)).collect();
+    let g = Mat::<f64>::from_fn(nx, nx, |_, _| r.random_range(-1.0..1.0));
+    let mut f = Polynomial::zero();
+    for i in 0..nx {
+        for j in 0..nx {
+            let q = (0..nx).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
+                + if i == j { 0.3 } else { 0.0 };
+            f = f + q * (x(i) - z[i]) * (x(j) - z[j]);
+        }
+    }
+    let mut pop = Pop::new(n, f);
+    for i in 0..ns {
+        let s = Polynomial::var(i as u16);
+        pop = pop.equality(&s * &s - &s);
+    }
+    let mut relax = Relaxation::new(&pop, 1).expect("valid POP");
+    let m = r.random_range(3.0..20.0);
+    let inf = f64::INFINITY;
+    for i in 0..ns {
+        let mut gi = vec![0.0; n];
+        for v in gi.iter_mut().skip(ns) {
+            *v = r.random_range(-1.0..1.0);
+        }
+        // With the sign rows, g(0) = c₀ ≥ 0 keeps x = 0 feasible.
+        let c0 = if complementary { r.random_range(0.0..1.0) } else { r.random_range(-1.0..1.0) };
+        let mut row = gi.iter().map(|v| -v).collect::<Vec<_>>();
+        row[i] = m;
+        relax.add_affine_row(&AffineForm::new(-c0, row), 0.0, inf).expect("row");
+        let mut w = vec![0.0; n];
+        w[i] = -m;
+        w[ns + i % nx] = -1.0;
+        relax.add_affine_row(&AffineForm::new(m, w), 0.0, inf).expect("row");
+        if complementary {
+            relax.add_affine_row(&AffineForm::new(c0, gi), 0.0, inf).expect("row");
+        }
+    }
+    for k in 0..nx {
+        let lower = if complementary { 0.0 } else { -2.0 };
+        relax.add_affine_row(&AffineForm::var(n, ns + k), lower, inf).expect("row");
+    }
+    (relax.sdp().clone(), ns)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    #[test]
+    fn big_m_indicators_are_projected_out(seed in 0u64..1_000_000, complementary: bool) {
+        let (p, ns) = big_m(seed, complementary);
+        let leaves = LeafElimination::new(&p).expect("the binaries are leaves");
+        let outer = leaves.problem();
+        let fm = LinearElimination::new(outer);
+        if complementary {
+            let fm = fm.expect("the indicators have no cost");
+            prop_assert_eq!(fm.eliminated(), (0..ns).collect::<Vec<_>>());
+            // Three rows per indicator (its two big-M rows and u ≤ X₀₀) become one.
+            prop_assert_eq!(fm.problem().constraints.len(), outer.constraints.len() - 2 * ns);
+            prop_assert_eq!(fm.problem().n_nonneg, 0);
+        } else {
+            // Without g ≥ 0 and x ≥ 0 no bound is redundant: 2 × 2 pairs for 3 rows.
+            prop_assert!(fm.is_none());
+        }
+        agree(&p, &format!("seed {seed}")).map_err(TestCaseError::fail)?;
+    }
+}
+
+/// min x over X = [x] ⪰ 0 with t ≥ 0, t + x ≥ 1 and t ≤ 1/2: the bounds 1 − x ≤ t ≤ 1/2 and
+/// 0 ≤ t ≤ 1/2 project to x ≥ 1/2 (and 1/2 ≥ 0); the optimum is x = t = 1/2 with
+/// multipliers 1 (t + x ≥ 1) and −1 (t ≤ 1/2), and t's dual slack is 0.
+#[test]
+fn an_interval_projects_to_its_endpoints_inequality() {
+    let mut p = SdpProblem::new(vec![1], 1, 0);
+    p.c_blocks[0].add_entry(0, 0, 1.0);
+    let mut lo = SdpConstraint::new(&[1], 1.0, f64::INFINITY);
+    lo.a_blocks[0].add_entry(0, 0, 1.0);
+    lo.a_lin.push((0, 1.0));
+    p.constraints.push(lo);
+    let mut up = SdpConstraint::new(&[1], f64::NEG_INFINITY, 0.5);
+    up.a_lin.push((0, 1.0));
+    p.constraints.push(up);
+    let fm = LinearElimination::new(&p).expect("t has no cost");
+    assert_eq!(fm.eliminated(), vec![0]);
+    let red = fm.problem();
+    assert_eq!(red.n_nonneg, 0);
+    // Rows: (1 − x ≤ 1/2) and (0 ≤ 1/2); the first is x ≥ 1/2.
+    assert_eq!(red.constraints.len(), 2);
+    let row = red.constraints.iter().find(|c| !c.a_blocks[0].is_empty()).expect("x's row");
+    let x = Mat::from_fn(1, 1, |_, _| 1.0);
+    let (v, l) = (row.eval(std::slice::from_ref(&x), &[]), row.lower);
+    assert!((l / v - 0.5).abs() < 1e-12, "row reads {v}·x ≥ {l}");
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!((sol.primal_objective - 0.5).abs() < 1e-7, "{}", sol.primal_objective);
+    assert!((sol.x_lin[0] - 0.5).abs() < 1e-6, "t = {}", sol.x_lin[0]);
+    assert!((sol.y[0] - 1.0).abs() < 1e-6 && (sol.y[1] + 1.0).abs() < 1e-6, "y = {:?}", sol.y);
+    assert!(sol.s_lin[0].abs() < 1e-6, "s_t = {}", sol.s_lin[0]);
+    assert!(sol.residuals.primal < 1e-8 && sol.residuals.dual < 1e-8);
+}
+
+/// A variable with lower bounds only can always be made large enough: its rows go, and it
+/// comes back as the largest of them (min x with t + x ≥ 1, t ≥ 0 has x = 0, t = 1).
+#[test]
+fn a_variable_without_upper_bounds_takes_its_rows_along() {
+    let mut p = SdpProblem::new(vec![1], 1, 0);
+    p.c_blocks[0].add_entry(0, 0, 1.0);
+    let mut lo = SdpConstraint::new(&[1], 1.0, f64::INFINITY);
+    lo.a_blocks[0].add_entry(0, 0, 1.0);
+    lo.a_lin.push((0, 1.0));
+    p.constraints.push(lo);
+    let fm = LinearElimination::new(&p).expect("t has no cost");
+    assert!(fm.problem().constraints.is_empty());
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!(sol.primal_objective.abs() < 1e-7, "{}", sol.primal_objective);
+    let x = sol.x_blocks[0][(0, 0)];
+    assert!((sol.x_lin[0] - (1.0 - x)).abs() < 1e-9, "t = {} at x = {x}", sol.x_lin[0]);
+    assert!(sol.y[0].abs() < 1e-12);
+}
+
+/// Costs, equality and two-sided rows, and long columns keep a variable.
+#[test]
+fn variables_that_must_stay() {
+    let base = |lower: f64, upper: f64, cost: f64| {
+        let mut p = SdpProblem::new(vec![1], 1, 0);
+        p.c_blocks[0].add_entry(0, 0, 1.0);
+        p.c_lin[0] = cost;
+        let mut con = SdpConstraint::new(&[1], lower, upper);
+        con.a_blocks[0].add_entry(0, 0, 1.0);
+        con.a_lin.push((0, 1.0));
+        p.constraints.push(con);
+        p
+    };
+    assert!(LinearElimination::new(&base(1.0, f64::INFINITY, 0.0)).is_some());
+    assert!(LinearElimination::new(&base(1.0, f64::INFINITY, 0.5)).is_none(), "a cost");
+    assert!(LinearElimination::new(&base(1.0, 1.0, 0.0)).is_none(), "an equality");
+    assert!(LinearElimination::new(&base(1.0, 3.0, 0.0)).is_none(), "a two-sided row");
+    let mut long = base(1.0, f64::INFINITY, 0.0);
+    for k in 0..9 {
+        let mut con = SdpConstraint::new(&[1], f64::NEG_INFINITY, 10.0 + k as f64);
+        con.a_blocks[0].add_entry(0, 0, 1.0);
+        con.a_lin.push((0, 1.0 + k as f64));
+        long.constraints.push(con);
+    }
+    assert!(LinearElimination::new(&long).is_none(), "ten rows");
+    // Free variables are not projected (they have no sign bound to pair).
+    let mut free = base(1.0, f64::INFINITY, 0.0);
+    free.n_nonneg = 0;
+    free.n_free = 1;
+    assert!(LinearElimination::new(&free).is_none(), "a free variable");
+}
+
+/// The public pivoting Proposition 2 after the leaf elimination: its 10 indicators go, and
+/// with them 20 of the 51 rows (M u ≥ g, M(1 − u) ≥ λ and u ≤ X₀₀ become M − g − λ ≥ 0,
+/// because g ≥ 0 and λ ≥ 0 are rows and X₀₀ = 1); the value is that of the solve without it.
+#[test]
+fn the_public_proposition_2_loses_its_indicators() {
+    for (k, proj) in pivot::load().iter().enumerate().step_by(7) {
+        let sdp = proj.prop2();
+        let leaves = LeafElimination::new(&sdp).expect("leaves");
+        let outer = leaves.problem();
+        let fm = LinearElimination::new(outer).expect("indicators");
+        let nl = proj.n_lambda;
+        assert_eq!(fm.eliminated().len(), nl, "instance {k}");
+        assert_eq!(outer.constraints.len(), 5 * nl + 1);
+        assert_eq!(fm.problem().constraints.len(), 3 * nl + 1, "instance {k}");
+        agree(&sdp, &format!("public instance {k}")).expect("agreement");
+    }
+}
+
+/// A solution of other shapes, or an original that does not fit, is returned unchanged.
+#[test]
+fn recover_checks_the_shapes() {
+    let (p, _) = big_m(7, true);
+    let outer = LeafElimination::new(&p).expect("leaves").problem().clone();
+    let fm = LinearElimination::new(&outer).expect("indicators");
+    let sol = NativeIpm::default().solve(fm.problem()).expect("solve");
+    // The leaf problem is not the one this elimination was built from.
+    let back = fm.recover(&p, sol.clone());
+    assert_eq!(back.x_lin.len(), sol.x_lin.len());
+    assert_eq!(back.y.len(), sol.y.len());
+    let mut short = sol.clone();
+    short.y.pop();
+    let back = fm.recover(&outer, short);
+    assert_eq!(back.y.len(), sol.y.len() - 1);
+    let back = fm.recover(&outer, sol);
+    assert_eq!((back.x_lin.len(), back.y.len()), (outer.n_lin(), outer.constraints.len()));
+}
