@@ -32,8 +32,14 @@ use crate::solver::{SdpSolution, SdpStatus};
 /// A variable is eliminated only from at most this many rows (the pairs of a few bounds stay
 /// few; long columns are better left to the interior-point method).
 const MAX_ROWS: usize = 8;
-/// Two coefficients agree when they differ by at most this fraction of the largest one.
+/// A form matches a multiple of a kept row when every coefficient differs by at most this
+/// fraction of the form's largest one.
 const REL_TOL: f64 = 1e-10;
+/// A coefficient of a difference of two bounds that cancels to this fraction of its two parts
+/// is rounding, not a direction.
+const CANCEL: f64 = 1e-14;
+/// A constant of a difference may miss by this fraction of the constants that made it.
+const CONST_TOL: f64 = 1e-12;
 
 /// One row bounding the variable: original row, its side's sign σ (+1 for a lower bound,
 /// −1 for an upper one) and α = σ·(coefficient of t).
@@ -85,10 +91,6 @@ struct Form {
 }
 
 impl Form {
-    fn max_abs(&self) -> f64 {
-        self.coefs.iter().fold(0.0, |a, c| a.max(c.1.abs()))
-    }
-
     /// self + w·other (sorted merge).
     fn add_scaled(&self, other: &Form, w: f64) -> Form {
         let (a, b) = (&self.coefs, &other.coefs);
@@ -110,20 +112,23 @@ impl Form {
         Form { coefs: out, constant: self.constant + w * other.constant }
     }
 
-    /// Coefficients fixed by one-entry equalities become constants; coefficients that
-    /// cancelled to rounding (against `scale`) are dropped.
-    fn settle(mut self, fixed: &[(Key, f64)], scale: f64) -> Form {
-        let tol = 1e-13 * scale;
+    /// Coefficients on entries fixed by one-entry equalities become constants (nothing
+    /// else is dropped: a row must not claim more than it says).
+    fn substitute(mut self, fixed: &[(Key, f64)]) -> Form {
         let mut constant = self.constant;
-        self.coefs.retain(|&(k, v)| {
-            if let Some(&(_, x)) = fixed.iter().find(|f| f.0 == k) {
+        self.coefs.retain(|&(k, v)| match fixed.iter().find(|f| f.0 == k) {
+            Some(&(_, x)) => {
                 constant += v * x;
-                return false;
+                false
             }
-            v.abs() > tol
+            None => true,
         });
         self.constant = constant;
         self
+    }
+
+    fn is_finite(&self) -> bool {
+        self.constant.is_finite() && self.coefs.iter().all(|c| c.1.is_finite())
     }
 }
 
@@ -211,45 +216,79 @@ struct Implications {
 }
 
 impl Implications {
-    /// True when `d` ≥ 0 follows from one kept row, a diagonal entry or a nonnegative
-    /// variable (module docs).
-    fn implies(&self, d: Form, scale: f64) -> bool {
-        let d = d.settle(&self.fixed, scale);
-        let ctol = 1e-12 * (scale + d.constant.abs());
-        if d.coefs.is_empty() {
-            return d.constant >= -ctol;
+    /// True when p − q ≥ 0 follows from one kept row, a diagonal entry, a nonnegative
+    /// variable or a constant (module docs). The tolerances are those of rounding in p and q
+    /// themselves: a coefficient of p − q is zero only when it cancels to 1e-14 of its two
+    /// parts, and the constant may miss by 1e-12 of the constants that made it.
+    fn implies_diff(&self, p: &Form, q: &Form) -> bool {
+        if !(p.is_finite() && q.is_finite()) {
+            return false;
         }
-        if d.coefs.len() == 1 {
-            let ((b, i, j), v) = d.coefs[0];
-            let sign_bounded = if b == LIN {
+        let (a, b) = (&p.coefs, &q.coefs);
+        let mut coefs: Vec<(Key, f64)> = Vec::with_capacity(a.len() + b.len());
+        let mut constant = p.constant - q.constant;
+        let mut csize = p.constant.abs().max(q.constant.abs());
+        let mut push = |k: Key, v: f64, coefs: &mut Vec<(Key, f64)>| {
+            if let Some(&(_, x)) = self.fixed.iter().find(|f| f.0 == k) {
+                constant += v * x;
+                csize = csize.max((v * x).abs());
+            } else {
+                coefs.push((k, v));
+            }
+        };
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() || j < b.len() {
+            if j == b.len() || (i < a.len() && a[i].0 < b[j].0) {
+                push(a[i].0, a[i].1, &mut coefs);
+                i += 1;
+            } else if i == a.len() || b[j].0 < a[i].0 {
+                push(b[j].0, -b[j].1, &mut coefs);
+                j += 1;
+            } else {
+                let v = a[i].1 - b[j].1;
+                if v.abs() > CANCEL * a[i].1.abs().max(b[j].1.abs()) {
+                    push(a[i].0, v, &mut coefs);
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+        if !(constant.is_finite() && csize.is_finite()) {
+            return false;
+        }
+        let ctol = CONST_TOL * csize;
+        if coefs.is_empty() {
+            return constant >= -ctol;
+        }
+        if coefs.len() == 1 {
+            let ((blk, i, j), v) = coefs[0];
+            let sign_bounded = if blk == LIN {
                 self.nonneg.get(i as usize).copied().unwrap_or(false)
             } else {
                 i == j
             };
-            if sign_bounded && v > 0.0 && d.constant >= -ctol {
+            if sign_bounded && v > 0.0 && constant >= -ctol {
                 return true;
             }
         }
-        let Some(cands) = self.by_support.get(&fingerprint(&d.coefs)) else {
+        let Some(cands) = self.by_support.get(&fingerprint(&coefs)) else {
             return false;
         };
-        let dmax = d.max_abs();
+        let dmax = coefs.iter().fold(0.0_f64, |m, c| m.max(c.1.abs()));
         cands.iter().any(|(f, equality)| {
-            if f.coefs.len() != d.coefs.len()
-                || f.coefs.iter().zip(&d.coefs).any(|(a, b)| a.0 != b.0)
-            {
+            if f.coefs.len() != coefs.len() || f.coefs.iter().zip(&coefs).any(|(a, b)| a.0 != b.0) {
                 return false;
             }
-            let kappa = d.coefs[0].1 / f.coefs[0].1;
+            let kappa = coefs[0].1 / f.coefs[0].1;
             if !(kappa.is_finite() && (*equality || kappa > 0.0)) {
                 return false;
             }
-            let same = d
-                .coefs
+            let same = coefs
                 .iter()
                 .zip(&f.coefs)
                 .all(|(a, b)| (a.1 - kappa * b.1).abs() <= REL_TOL * dmax);
-            same && d.constant - kappa * f.constant >= -ctol
+            let slack = constant - kappa * f.constant;
+            same && slack >= -(ctol + CONST_TOL * (kappa * f.constant).abs())
         })
     }
 }
@@ -327,27 +366,25 @@ impl LinearElimination {
         for (k, lower, upper) in chosen {
             let lf: Vec<Form> = lower.iter().map(|b| bound_form(b, k)).collect();
             let uf: Vec<Form> = upper.iter().map(|b| bound_form(b, k)).collect();
-            let scale = lf
-                .iter()
-                .chain(&uf)
-                .map(|f| f.max_abs().max(f.constant.abs()))
-                .fold(1e-300, f64::max);
+            if !lf.iter().chain(&uf).all(Form::is_finite) {
+                // A bound that overflows (a tiny coefficient of t) proves nothing.
+                for b in lower.iter().chain(&upper) {
+                    released[b.row] = true;
+                }
+                continue;
+            }
             // Lower bounds: None is t ≥ 0. A bound is dropped when a kept one dominates it
-            // (ties keep the first).
+            // (of two that dominate each other, the first stays).
+            let zero = Form::default();
+            let form_of = |o: &Option<usize>| o.map_or(&zero, |p| &lf[p]);
             let mut lows: Vec<Option<usize>> =
                 std::iter::once(None).chain((0..lf.len()).map(Some)).collect();
-            let form_of = |o: &Option<usize>| o.map_or_else(Form::default, |p| lf[p].clone());
             let mut p = 0;
             while p < lows.len() {
-                let dominated = (0..lows.len()).any(|q| {
-                    q != p
-                        && imp
-                            .implies(form_of(&lows[q]).add_scaled(&form_of(&lows[p]), -1.0), scale)
-                        && !(q > p
-                            && imp.implies(
-                                form_of(&lows[p]).add_scaled(&form_of(&lows[q]), -1.0),
-                                scale,
-                            ))
+                let (fp, lp) = (form_of(&lows[p]), &lows);
+                let dominated = (0..lp.len()).any(|q| {
+                    let fq = form_of(&lp[q]);
+                    q != p && imp.implies_diff(fq, fp) && !(q > p && imp.implies_diff(fp, fq))
                 });
                 if dominated {
                     lows.remove(p);
@@ -358,10 +395,10 @@ impl LinearElimination {
             let mut ups: Vec<usize> = (0..uf.len()).collect();
             let mut p = 0;
             while p < ups.len() {
-                let dominated = (0..ups.len()).any(|q| {
-                    q != p
-                        && imp.implies(uf[ups[p]].add_scaled(&uf[ups[q]], -1.0), scale)
-                        && !(q > p && imp.implies(uf[ups[q]].add_scaled(&uf[ups[p]], -1.0), scale))
+                let (fp, up) = (&uf[ups[p]], &ups);
+                let dominated = (0..up.len()).any(|q| {
+                    let fq = &uf[up[q]];
+                    q != p && imp.implies_diff(fp, fq) && !(q > p && imp.implies_diff(fq, fp))
                 });
                 if dominated {
                     ups.remove(p);
@@ -495,9 +532,8 @@ impl LinearElimination {
         }
         let mut by_support = ByFingerprint::default();
         for (f, eq) in forms {
-            let scale = f.max_abs().max(f.constant.abs());
-            let f = f.settle(&fixed, scale);
-            if f.coefs.is_empty() {
+            let f = f.substitute(&fixed);
+            if f.coefs.is_empty() || !f.is_finite() {
                 continue;
             }
             by_support.entry(fingerprint(&f.coefs)).or_default().push((f, eq));
@@ -617,12 +653,20 @@ impl LinearElimination {
             }
         }
         // t from its bounds at the point: its rows hold no other eliminated variable, and
-        // x_lin[t] is still 0, so a row's value is the rest f.
+        // x_lin[t] is still 0, so a row's value is the rest f. A primal ray (Unbounded) is a
+        // direction, bounded by the rows without their sides.
         let ray = sol.status == SdpStatus::Infeasible;
+        let direction = sol.status == SdpStatus::Unbounded;
         for v in &self.vars {
             let value = |b: &Bound| {
                 let con = &original.constraints[b.row];
-                let beta = if b.sigma > 0.0 { con.lower } else { -con.upper };
+                let beta = if direction {
+                    0.0
+                } else if b.sigma > 0.0 {
+                    con.lower
+                } else {
+                    -con.upper
+                };
                 (beta - b.sigma * con.eval(&sol.x_blocks, &x_lin)) / b.alpha
             };
             let lo = v.lower.iter().map(value).fold(0.0_f64, f64::max);
@@ -635,13 +679,13 @@ impl LinearElimination {
                 (0.5 * (lo + hi)).max(0.0)
             };
         }
-        // The nonnegative variables' slacks are mapped when the solution has them (it may
-        // leave them out).
-        if sol.s_lin.len() == self.reduced.n_nonneg {
+        // The nonnegative variables' slacks are mapped unless the solution leaves them all
+        // out (a shorter list is read with zeros after its end, as the residuals do).
+        if !sol.s_lin.is_empty() || self.reduced.n_nonneg == 0 {
             let mut s_lin = vec![0.0; self.n_nonneg];
             for (k, m) in self.lin_map.iter().enumerate().take(self.n_nonneg) {
                 if let Some(r) = m {
-                    s_lin[k] = sol.s_lin[*r];
+                    s_lin[k] = sol.s_lin.get(*r).copied().unwrap_or(0.0);
                 }
             }
             for v in &self.vars {

@@ -298,3 +298,86 @@ fn recover_checks_the_shapes() {
     let back = fm.recover(&outer, sol);
     assert_eq!((back.x_lin.len(), back.y.len()), (outer.n_lin(), outer.constraints.len()));
 }
+
+/// A row a·X₀₀ + Σ lin ∈ [lo, up] on a 1 × 1 block.
+fn row1(x: f64, lin: &[(usize, f64)], lo: f64, up: f64) -> SdpConstraint {
+    let mut c = SdpConstraint::new(&[1], lo, up);
+    if x != 0.0 {
+        c.a_blocks[0].add_entry(0, 0, x);
+    }
+    c.a_lin.extend_from_slice(lin);
+    c
+}
+
+/// Whether every row of `p` holds at X = [x] (linear variables empty).
+fn holds_at(p: &SdpProblem, x: f64, tol: f64) -> bool {
+    let x0 = vec![Mat::from_fn(1, 1, |_, _| x)];
+    p.constraints.iter().all(|c| {
+        let v = c.eval(&x0, &[]);
+        v >= c.lower - tol && v <= c.upper + tol
+    })
+}
+
+/// x = X₀₀ ≥ 0, t ≥ 0 (no cost): x + t ≥ c, t ≤ 0 and a far, inactive t ≤ big.
+fn far_bound(c: f64, big: f64) -> SdpProblem {
+    let mut p = SdpProblem::new(vec![1], 1, 0);
+    p.c_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(row1(1.0, &[(0, 1.0)], c, f64::INFINITY));
+    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 0.0));
+    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, big));
+    p
+}
+
+// The next three are a review's cases against the first version, whose tolerances were
+// sized by the largest of all of t's bounds: a far, inactive bound made them so loose that
+// real bounds were dropped as implied.
+
+/// x + t ≥ 1/2 with t ≤ 0 means x ≥ 1/2, whatever t ≤ 10¹² adds.
+#[test]
+fn a_far_bound_does_not_loosen_the_others() {
+    let p = far_bound(0.5, 1e12);
+    let fm = LinearElimination::new(&p).expect("t has no cost");
+    assert!(!holds_at(fm.problem(), 0.0, 1e-12), "{:?}", fm.problem().constraints);
+    assert!(holds_at(fm.problem(), 0.5, 1e-12), "{:?}", fm.problem().constraints);
+}
+
+/// The same through `NativeIpm`: the value is 9·10⁻⁴, not 0.
+#[test]
+fn a_far_bound_keeps_the_value() {
+    let p = far_bound(9e-4, 1e9);
+    for on in [false, true] {
+        let sol = solve(&p, on);
+        assert_eq!(sol.status, SdpStatus::Optimal);
+        assert!((sol.primal_objective - 9e-4).abs() < 1e-7, "{on}: {}", sol.primal_objective);
+    }
+}
+
+/// t ≥ 10⁻³x, t ≤ 1 and t ≤ 10¹² mean x ≤ 1000: the 10⁻³ is a coefficient, not rounding.
+#[test]
+fn a_far_bound_does_not_erase_a_small_coefficient() {
+    let mut p = SdpProblem::new(vec![1], 1, 0);
+    p.c_blocks[0].add_entry(0, 0, -1.0);
+    p.constraints.push(row1(-1e-3, &[(0, 1.0)], 0.0, f64::INFINITY));
+    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 1.0));
+    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 1e12));
+    let fm = LinearElimination::new(&p).expect("t has no cost");
+    assert!(!holds_at(fm.problem(), 1e4, 1e-9), "{:?}", fm.problem().constraints);
+    assert!(holds_at(fm.problem(), 999.0, 1e-9), "{:?}", fm.problem().constraints);
+}
+
+/// x + 10⁻³¹⁰t ≥ 1 with t ≤ 1/2: the bound 10³¹⁰(1 − x) overflows and proves nothing, so t
+/// stays (or the projection still says x ≥ 1 − 5·10⁻³¹¹).
+#[test]
+fn an_overflowing_bound_is_not_dropped() {
+    let mut p = SdpProblem::new(vec![1], 1, 0);
+    p.c_blocks[0].add_entry(0, 0, 1.0);
+    p.constraints.push(row1(1.0, &[(0, 1e-310)], 1.0, f64::INFINITY));
+    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 0.5));
+    p.validate().expect("valid");
+    if let Some(fm) = LinearElimination::new(&p) {
+        assert!(!holds_at(fm.problem(), 0.0, 1e-12), "{:?}", fm.problem().constraints);
+    }
+    let sol = solve(&p, true);
+    assert_eq!(sol.status, SdpStatus::Optimal);
+    assert!((sol.primal_objective - 1.0).abs() < 1e-6, "{}", sol.primal_objective);
+}
