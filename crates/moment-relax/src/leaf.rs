@@ -31,7 +31,7 @@
 use faer::Mat;
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
-use crate::solver::{SdpSolution, SdpStatus};
+use crate::solver::{SdpSolution, SdpStatus, c_minus_adjoint};
 
 /// D² = α² + 4β must exceed this fraction of α² + 4|β|: a flat 2 × 2 cone (t₁ = t₂) would
 /// leave u without an interior.
@@ -326,7 +326,20 @@ impl LeafElimination {
     }
 
     /// [`Self::recover`] on an `original` known to pass [`SdpProblem::validate`].
-    pub(crate) fn recover_valid(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+    pub(crate) fn recover_valid(&self, original: &SdpProblem, sol: SdpSolution) -> SdpSolution {
+        self.recover_with(original, sol, Vec::new())
+    }
+
+    /// [`Self::recover_valid`] given, for some blocks b, C_b − Σᵢ yᵢ A_{i,b} on
+    /// [`Self::problem`] at the solution's y (the range reduction's
+    /// [`crate::RangeReduction::map_back`] builds it; `None` or a missing entry is computed
+    /// here).
+    pub(crate) fn recover_with(
+        &self,
+        original: &SdpProblem,
+        mut sol: SdpSolution,
+        mut reduced_dual: Vec<Option<Mat<f64>>>,
+    ) -> SdpSolution {
         let red = &self.reduced;
         let shapes_match = original.blocks.len() == red.blocks.len()
             && original.blocks.iter().zip(&self.maps).all(|(&n, map)| n == map.len())
@@ -367,6 +380,7 @@ impl LeafElimination {
         // X: the kept coordinates, then each leaf completed across its partner.
         let mut x_blocks = Vec::with_capacity(red.blocks.len());
         let mut s_blocks = Vec::with_capacity(red.blocks.len());
+        let mut dual = vec![None; red.blocks.len()];
         for (b, &n) in original.blocks.iter().enumerate() {
             let map = &self.maps[b];
             if map.iter().all(Option::is_some) {
@@ -399,7 +413,16 @@ impl LeafElimination {
                 x[(j, j)] = leaf.alpha * a + leaf.beta * p;
             }
             x_blocks.push(x);
-            s_blocks.push(self.slack(original, &sol, &y, b, ray));
+            let (s, z) = self.slack(
+                original,
+                &sol,
+                &y,
+                b,
+                ray,
+                reduced_dual.get_mut(b).and_then(Option::take),
+            );
+            s_blocks.push(s);
+            dual[b] = z;
         }
         let mut x_lin = sol.x_lin[..nn].to_vec();
         x_lin.extend_from_slice(&sol.x_lin[nn + nl..]);
@@ -411,13 +434,15 @@ impl LeafElimination {
         sol.y = y;
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
             // The shapes were checked above (the only error).
-            let _ = sol.evaluate_valid(original);
+            let _ = sol.evaluate_with(original, &dual);
         }
         sol
     }
 
     /// Block b's dual slack on `original`: C − 𝒜ᵀy (−𝒜ᵀy for a ray) less the reduced dual
-    /// residual on the kept coordinates, so that the residual is the reduced solve's.
+    /// residual on the kept coordinates, so that the residual is the reduced solve's; and,
+    /// but for a ray, C − 𝒜ᵀy itself (the residual's matrix). `reduced_dual` is the reduced
+    /// problem's C − 𝒜ᵀy at the solution's y, if the caller has it.
     fn slack(
         &self,
         original: &SdpProblem,
@@ -425,25 +450,19 @@ impl LeafElimination {
         y: &[f64],
         b: usize,
         ray: bool,
-    ) -> Mat<f64> {
+        reduced_dual: Option<Mat<f64>>,
+    ) -> (Mat<f64>, Option<Mat<f64>>) {
         let n = original.blocks[b];
-        let mut s = if ray { Mat::zeros(n, n) } else { original.c_blocks[b].to_dense() };
-        for (con, &yi) in original.constraints.iter().zip(y) {
-            if yi != 0.0 && !con.a_blocks[b].is_empty() {
-                con.a_blocks[b].add_scaled_to(&mut s, -yi);
-            }
-        }
+        let start = if ray { Mat::zeros(n, n) } else { original.c_blocks[b].to_dense() };
+        let mut s = c_minus_adjoint(original, b, y, start);
         if ray {
-            return s;
+            return (s, None);
         }
+        let z = s.clone();
         let red = &self.reduced;
         let k = red.blocks[b];
-        let mut res = red.c_blocks[b].to_dense();
-        for (con, &yi) in red.constraints.iter().zip(&sol.y) {
-            if yi != 0.0 && !con.a_blocks[b].is_empty() {
-                con.a_blocks[b].add_scaled_to(&mut res, -yi);
-            }
-        }
+        let mut res = reduced_dual
+            .unwrap_or_else(|| c_minus_adjoint(red, b, &sol.y, red.c_blocks[b].to_dense()));
         if let Some(sr) = sol.s_blocks.get(b) {
             for q in 0..k {
                 for p in 0..k {
@@ -459,7 +478,7 @@ impl LeafElimination {
                 }
             }
         }
-        s
+        (s, Some(z))
     }
 }
 

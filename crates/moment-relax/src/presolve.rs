@@ -32,7 +32,7 @@ use std::collections::HashMap;
 use faer::{Mat, Side};
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
-use crate::solver::{SdpSolution, SdpStatus};
+use crate::solver::{SdpSolution, SdpStatus, c_minus_adjoint};
 
 /// R is spanned by the generators of the rows: the coordinates of their entries and of their
 /// single-entry term factors (kept as unit coordinates) and their other term factors. A dense
@@ -172,10 +172,10 @@ impl RangeReduction {
         if !self.fits(original, &sol) {
             return sol;
         }
-        let mut sol = self.map_back(original, sol);
+        let (mut sol, dual) = self.map_back(original, sol);
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
             // The mapped solution has `original`'s shapes (checked above), the only error.
-            let _ = sol.evaluate_valid(original);
+            let _ = sol.evaluate_with(original, &dual);
         }
         sol
     }
@@ -194,11 +194,19 @@ impl RangeReduction {
     }
 
     /// [`Self::recover_valid`] without evaluating the objectives and residuals on `original`
-    /// (a caller that maps the solution further evaluates it once, at the end).
-    pub(crate) fn map_back(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+    /// (a caller that maps the solution further evaluates it once, at the end). Alongside,
+    /// per block, C_b − Σᵢ yᵢ A_{i,b} on `original` where the slack was built from it (for
+    /// [`SdpSolution::evaluate_with`] and the leaf recovery, which need the same matrix).
+    pub(crate) fn map_back(
+        &self,
+        original: &SdpProblem,
+        mut sol: SdpSolution,
+    ) -> (SdpSolution, Vec<Option<Mat<f64>>>) {
+        let mut dual = Vec::new();
         if !self.fits(original, &sol) {
-            return sol;
+            return (sol, dual);
         }
+        dual.resize(self.blocks.len(), None);
         for (b, red) in self.blocks.iter().enumerate() {
             let Some(red) = red else {
                 continue;
@@ -210,13 +218,10 @@ impl RangeReduction {
             let s_full = if sol.status == SdpStatus::Infeasible {
                 congruence(&red.basis, s)
             } else {
-                let mut z = original.c_blocks[b].to_dense();
+                let z = c_minus_adjoint(original, b, &sol.y, original.c_blocks[b].to_dense());
                 let mut residual = red.cost.clone();
-                for ((con, small), &yi) in
-                    original.constraints.iter().zip(&self.reduced.constraints).zip(&sol.y)
-                {
+                for (small, &yi) in self.reduced.constraints.iter().zip(&sol.y) {
                     if yi != 0.0 {
-                        con.a_blocks[b].add_scaled_to(&mut z, -yi);
                         small.a_blocks[b].add_scaled_to(&mut residual, -yi);
                     }
                 }
@@ -228,11 +233,13 @@ impl RangeReduction {
                 }
                 let lifted = congruence(&red.basis, &residual);
                 let n = z.nrows();
-                Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)])
+                let s_full = Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)]);
+                dual[b] = Some(z);
+                s_full
             };
             sol.s_blocks[b] = s_full;
         }
-        sol
+        (sol, dual)
     }
 }
 

@@ -96,10 +96,22 @@ impl SdpSolution {
 
     /// [`Self::evaluate`] on a `problem` known to pass [`SdpProblem::validate`].
     pub(crate) fn evaluate_valid(&mut self, problem: &SdpProblem) -> Result<(), RelaxError> {
+        self.evaluate_with(problem, &[])
+    }
+
+    /// [`Self::evaluate_valid`] given, for some blocks b, C_b − Σᵢ yᵢ A_{i,b} at this point's
+    /// y as [`residuals`] forms it (a recovery that built S_b from it already has it; `None`
+    /// or a missing entry is computed here).
+    pub(crate) fn evaluate_with(
+        &mut self,
+        problem: &SdpProblem,
+        dual: &[Option<Mat<f64>>],
+    ) -> Result<(), RelaxError> {
         self.check_shapes(problem)?;
         self.primal_objective = problem.objective(&self.x_blocks, &self.x_lin);
         self.dual_objective = dual_objective(problem, &self.y);
-        self.residuals = residuals_of(problem, self);
+        self.residuals =
+            residuals_given(problem, self, self.primal_objective, self.dual_objective, dual);
         Ok(())
     }
 
@@ -188,6 +200,21 @@ pub fn residuals(problem: &SdpProblem, sol: &SdpSolution) -> Result<Residuals, R
 
 /// [`residuals`] on a point whose shapes were checked.
 fn residuals_of(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
+    let p = problem.objective(&sol.x_blocks, &sol.x_lin);
+    let d = dual_objective(problem, &sol.y);
+    residuals_given(problem, sol, p, d, &[])
+}
+
+/// [`residuals_of`] with the objectives `p`, `d` of the point and, for some blocks, its
+/// C_b − Σᵢ yᵢ A_{i,b} ([`SdpSolution::evaluate_with`]); the same operations in the same
+/// order, so the same bits.
+fn residuals_given(
+    problem: &SdpProblem,
+    sol: &SdpSolution,
+    p: f64,
+    d: f64,
+    dual: &[Option<Mat<f64>>],
+) -> Residuals {
     let mut viol2 = 0.0;
     let mut b2 = 0.0;
     for con in &problem.constraints {
@@ -210,14 +237,14 @@ fn residuals_of(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
     let mut c2 = 0.0;
     for (b, &dim) in problem.blocks.iter().enumerate() {
         let c = problem.c_blocks[b].to_dense();
-        let mut r = c.clone();
-        for (con, &yi) in problem.constraints.iter().zip(&sol.y) {
-            let a = &con.a_blocks[b];
-            if a.is_empty() || yi == 0.0 {
-                continue;
+        let computed;
+        let r = match dual.get(b) {
+            Some(Some(r)) => r,
+            _ => {
+                computed = c_minus_adjoint(problem, b, &sol.y, c.clone());
+                &computed
             }
-            a.add_scaled_to(&mut r, -yi);
-        }
+        };
         for j in 0..dim {
             for i in 0..dim {
                 let s = sol.s_blocks.get(b).map_or(0.0, |s| s[(i, j)]);
@@ -237,11 +264,25 @@ fn residuals_of(problem: &SdpProblem, sol: &SdpSolution) -> Residuals {
         r2 += (r - s).powi(2);
         c2 += problem.c_lin[k].powi(2);
     }
-    let p = problem.objective(&sol.x_blocks, &sol.x_lin);
-    let d = dual_objective(problem, &sol.y);
     Residuals {
         primal: viol2.sqrt() / (1.0 + b2.sqrt()),
         dual: r2.sqrt() / (1.0 + c2.sqrt()),
         gap: (p - d).abs() / (1.0 + p.abs() + d.abs()),
     }
+}
+
+/// `c` − Σᵢ yᵢ A_{i,b} over the rows with a nonzero yᵢ and a nonempty matrix in block b, in
+/// the order of the rows: the dual residual's matrix as [`residuals`] forms it, shared by the
+/// recoveries so that the slack they build and the residual evaluated from it agree to the
+/// bit.
+pub(crate) fn c_minus_adjoint(problem: &SdpProblem, b: usize, y: &[f64], c: Mat<f64>) -> Mat<f64> {
+    let mut r = c;
+    for (con, &yi) in problem.constraints.iter().zip(y) {
+        let a = &con.a_blocks[b];
+        if a.is_empty() || yi == 0.0 {
+            continue;
+        }
+        a.add_scaled_to(&mut r, -yi);
+    }
+    r
 }

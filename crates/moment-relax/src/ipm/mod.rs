@@ -207,7 +207,10 @@ impl SdpSolver for NativeIpm {
             sol.iterations = iterations;
         }
         match (&reduction, &leaves) {
-            (Some(r), Some(l)) => sol = l.recover_valid(problem, r.map_back(outer, sol)),
+            (Some(r), Some(l)) => {
+                let (mapped, dual) = r.map_back(outer, sol);
+                sol = l.recover_with(problem, mapped, dual);
+            }
             (Some(r), None) => sol = r.recover_valid(problem, sol),
             (None, Some(l)) => sol = l.recover_valid(problem, sol),
             (None, None) => {}
