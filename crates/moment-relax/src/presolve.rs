@@ -303,7 +303,8 @@ fn frobenius_norm(a: &SymMatrix) -> f64 {
             .sum();
         s += 2.0 * wk * cross;
         for (l, (al, bl, wl)) in terms.iter().enumerate().skip(k) {
-            let g = 0.5 * (dot(ak, al) * dot(bk, bl) + dot(ak, bl) * dot(bk, al));
+            let [aa, bb, ab, ba] = dot4(ak, bk, al, bl);
+            let g = 0.5 * (aa * bb + ab * ba);
             s += if l == k { wk * wk * g } else { 2.0 * wk * wl * g };
         }
     }
@@ -381,6 +382,23 @@ fn rest_dots(f: &[f64], rest: &[usize], basis: &[Vec<f64>], buf: &mut Vec<f64>, 
             }
         }
     }
+}
+
+/// [dot(a, c), dot(b, d), dot(a, d), dot(b, c)] over equally long factors, each summed in
+/// order from −0 as [`dot`] sums it: one loop with four independent sums, since one sum alone
+/// stalls on the latency of each of its additions (the Frobenius norm of a row with many
+/// terms is made of these).
+fn dot4(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> [f64; 4] {
+    let n = a.len();
+    let (b, c, d) = (&b[..n], &c[..n], &d[..n]);
+    let mut s = [-0.0_f64; 4];
+    for i in 0..n {
+        s[0] += a[i] * c[i];
+        s[1] += b[i] * d[i];
+        s[2] += a[i] * d[i];
+        s[3] += b[i] * c[i];
+    }
+    s
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -503,12 +521,13 @@ fn reduce_block(
     // The complement of the directions within the remaining coordinates.
     let out = nr - kd;
     let mut comp: Vec<Vec<f64>> = Vec::with_capacity(out);
+    let mut e = vec![0.0; nr];
     for threshold in [0.5, 1e-3] {
         for c in 0..nr {
             if comp.len() == out {
                 break;
             }
-            let mut e = vec![0.0; nr];
+            e.fill(0.0);
             e[c] = 1.0;
             orthogonalize(&mut e, &dirs);
             orthogonalize(&mut e, &comp);
@@ -655,10 +674,13 @@ fn reduce_block(
         // A direction component below 1e-15 of the factor's part off the unit coordinates is
         // the round-off of a zero inner product (the unit components are exact copies).
         let f_rest = rest.iter().fold(0.0_f64, |m, &j| m.max(f[j].abs()));
-        rest_dots(f, &rest, &dirs, &mut gather, &mut v[nu..]);
-        for x in &mut v[nu..] {
-            if x.abs() <= 1e-15 * f_rest {
-                *x = 0.0;
+        // A factor on unit coordinates only (most of them) has no direction components.
+        if f_rest != 0.0 {
+            rest_dots(f, &rest, &dirs, &mut gather, &mut v[nu..]);
+            for x in &mut v[nu..] {
+                if x.abs() <= 1e-15 * f_rest {
+                    *x = 0.0;
+                }
             }
         }
         v
