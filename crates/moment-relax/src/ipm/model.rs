@@ -115,8 +115,24 @@ struct DictBuilder {
     n: usize,
     units: Vec<usize>,
     unit_index: Vec<Option<usize>>,
-    dense: Vec<Vec<f64>>,
-    dense_index: HashMap<Vec<u64>, usize, BuildHasherDefault<BitsHasher>>,
+    /// The dense factors one after another, n values each (the columns of
+    /// [`BlockModel::dense`]): one growing buffer rather than an allocation per factor.
+    dense: Vec<f64>,
+    n_dense: usize,
+    /// The first dense factor with each hash of its bits ([`bits_hash`]), so that a factor
+    /// met again is found without building a key.
+    by_hash: HashMap<u64, usize, BuildHasherDefault<BitsHasher>>,
+    /// Factors whose hash an earlier, different factor has (rare), by their bits.
+    collided: HashMap<Vec<u64>, usize, BuildHasherDefault<BitsHasher>>,
+}
+
+/// [`BitsHasher`]'s mix over the bit patterns of `v`.
+fn bits_hash(v: &[f64]) -> u64 {
+    let mut h = BitsHasher::default();
+    for x in v {
+        h.write_u64(x.to_bits());
+    }
+    h.finish()
 }
 
 enum Factor {
@@ -131,7 +147,9 @@ impl DictBuilder {
             units: Vec::new(),
             unit_index: vec![None; n],
             dense: Vec::new(),
-            dense_index: HashMap::default(),
+            n_dense: 0,
+            by_hash: HashMap::default(),
+            collided: HashMap::default(),
         }
     }
 
@@ -154,11 +172,29 @@ impl DictBuilder {
             (None, _) => None,
             (Some(i), None) => Some((self.unit(i), v[i])),
             _ => {
-                let key: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
-                let next = self.dense.len();
-                let k = *self.dense_index.entry(key).or_insert(next);
+                let next = self.n_dense;
+                let h = bits_hash(v);
+                let n = self.n;
+                let dense = &self.dense;
+                let same = |k: usize| {
+                    let col = &dense[k * n..(k + 1) * n];
+                    col.len() == v.len()
+                        && col.iter().zip(v).all(|(a, b)| a.to_bits() == b.to_bits())
+                };
+                let k = match self.by_hash.get(&h).copied() {
+                    None => {
+                        self.by_hash.insert(h, next);
+                        next
+                    }
+                    Some(k) if same(k) => k,
+                    Some(_) => {
+                        let key: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
+                        *self.collided.entry(key).or_insert(next)
+                    }
+                };
                 if k == next {
-                    self.dense.push(v.to_vec());
+                    self.dense.extend_from_slice(v);
+                    self.n_dense += 1;
                 }
                 Some((Factor::Dense(k), 1.0))
             }
@@ -167,18 +203,14 @@ impl DictBuilder {
 
     fn finish(self, c: Mat<f64>) -> (BlockModel, usize) {
         let nu = self.units.len();
-        let mut dense = Mat::<f64>::zeros(self.n, self.dense.len());
-        for (j, col) in self.dense.iter().enumerate() {
-            for i in 0..self.n {
-                dense[(i, j)] = col[i];
-            }
-        }
+        let n = self.n;
+        let dense = Mat::<f64>::from_fn(n, self.n_dense, |i, j| self.dense[j * n + i]);
         (BlockModel { n: self.n, c, units: self.units, dense, has_dense_pairs: false }, nu)
     }
 }
 
 /// A row before indexing: terms, user nonnegative and free coefficients, rhs, origin.
-type RawRow = (Vec<RawTerm>, Vec<(usize, f64)>, Vec<(usize, f64)>, f64, RowOrigin, Vec<f64>);
+type RawRow = (Vec<RawTerm>, Vec<(usize, f64)>, Vec<(usize, f64)>, f64, RowOrigin);
 
 struct RawTerm {
     block: usize,
@@ -281,6 +313,9 @@ impl Model {
             support: Vec::with_capacity(side),
         };
         let mut raw_rows: Vec<RawRow> = Vec::new();
+        // Row by row as the rows are made (m × blocks, row-major).
+        let mut row_block_norms = Vec::new();
+        let mut block_n2: Vec<f64> = Vec::with_capacity(nb);
         let mut lp_extra: Vec<(usize, f64)> = Vec::new(); // slack column: (row, coefficient)
         let mut trivially_infeasible = false;
         for (ci, con) in p.constraints.iter().enumerate() {
@@ -289,8 +324,8 @@ impl Model {
             if !lo && !hi {
                 continue;
             }
-            let block_n2: Vec<f64> =
-                con.a_blocks.iter().map(|a| frob2_of(a, &mut norm_scratch)).collect();
+            block_n2.clear();
+            block_n2.extend(con.a_blocks.iter().map(|a| frob2_of(a, &mut norm_scratch)));
             let mut n2: f64 = block_n2.iter().sum();
             n2 += con.a_lin.iter().map(|(_, v)| v * v).sum::<f64>();
             if n2 == 0.0 {
@@ -300,19 +335,24 @@ impl Model {
                 continue;
             }
             let rho = if scale { n2.sqrt() } else { 1.0 };
-            let sides: Vec<(f64, f64)> = if con.lower == con.upper {
-                vec![(con.lower, 0.0)]
+            // (rhs, slack coefficient) of the one or two internal rows.
+            let mut sides = [(0.0, 0.0); 2];
+            let n_sides = if con.lower == con.upper {
+                sides[0] = (con.lower, 0.0);
+                1
             } else {
-                let mut v = Vec::new();
+                let mut k = 0;
                 if lo {
-                    v.push((con.lower, -1.0));
+                    sides[k] = (con.lower, -1.0);
+                    k += 1;
                 }
                 if hi {
-                    v.push((con.upper, 1.0));
+                    sides[k] = (con.upper, 1.0);
+                    k += 1;
                 }
-                v
+                k
             };
-            for (rhs, slack) in sides {
+            for &(rhs, slack) in &sides[..n_sides] {
                 let mut terms = Vec::new();
                 for (b, a) in con.a_blocks.iter().enumerate() {
                     push_matrix(a, b, &mut dicts[b], &mut terms);
@@ -336,8 +376,8 @@ impl Model {
                     free,
                     rhs / rho,
                     RowOrigin { constraint: ci, scale: rho },
-                    block_n2.iter().map(|v| v.sqrt() / rho).collect(),
                 ));
+                row_block_norms.extend(block_n2.iter().map(|v| v.sqrt() / rho));
             }
         }
 
@@ -360,10 +400,8 @@ impl Model {
         let mut rows = Vec::new();
         let mut lp_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nn];
         let mut free_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); p.n_free];
-        let mut row_block_norms = Vec::with_capacity(raw_rows.len() * nb);
         let mut row_lp_norms = Vec::with_capacity(raw_rows.len());
-        for (r, (mut raw, lin, free, rhs, origin, bn)) in raw_rows.into_iter().enumerate() {
-            row_block_norms.extend_from_slice(&bn);
+        for (r, (mut raw, lin, free, rhs, origin)) in raw_rows.into_iter().enumerate() {
             row_lp_norms.push(lin.iter().map(|(_, v)| v * v).sum::<f64>().sqrt());
             raw.sort_by_key(|t| t.block);
             for t in raw {
