@@ -269,6 +269,21 @@ fn frob2_of(a: &SymMatrix, scratch: &mut NormScratch) -> f64 {
             *flag = false;
         }
     }
+    if let ([], [t]) = (a.entries.as_slice(), a.low_rank.as_slice()) {
+        // One term (most rows): each value w·(a_i b_j + b_i a_j) is what add_scaled_to would
+        // add to the zero scratch entry (0 + v squares to v²), so the same sum without the
+        // writes and the reset.
+        let w = 0.5 * t.weight;
+        let mut s = 0.0;
+        for &j in support.iter() {
+            let (aj, bj) = (t.a[j], t.b[j]);
+            for &i in support.iter() {
+                let v = w * (t.a[i] * bj + t.b[i] * aj);
+                s += v * v;
+            }
+        }
+        return s;
+    }
     a.add_scaled_to(dense, 1.0);
     let mut s = 0.0;
     for &j in support.iter() {
