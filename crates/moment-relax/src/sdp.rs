@@ -76,8 +76,51 @@ impl SymMatrix {
     /// The dense symmetric matrix.
     pub fn to_dense(&self) -> Mat<f64> {
         let mut m = Mat::<f64>::zeros(self.dim, self.dim);
-        self.add_scaled_to(&mut m, 1.0);
+        self.add_scaled_to_clean(&mut m, 1.0);
         m
+    }
+
+    /// [`Self::add_scaled_to`] for an `m` with no −0 entry (one built from zeros by additions
+    /// alone, such as [`Self::to_dense`]'s, stays so), with the same result bit for bit and
+    /// less work on a term with a unit factor (a factor with a single nonzero at p): outside
+    /// row and column p such a term adds w·(±0) = ±0, which leaves every entry but −0 as it
+    /// is, so only row p of the other columns and column p are visited.
+    pub(crate) fn add_scaled_to_clean(&self, m: &mut Mat<f64>, alpha: f64) {
+        for &(i, j, v) in &self.entries {
+            m[(i, j)] += alpha * v;
+            if i != j {
+                m[(j, i)] += alpha * v;
+            }
+        }
+        let n = self.dim;
+        for t in &self.low_rank {
+            let w = 0.5 * alpha * t.weight;
+            // A non-finite w turns the zero addends into NaN: the full loop then.
+            let unit = if w.is_finite() {
+                single_nonzero(&t.a).or_else(|| single_nonzero(&t.b))
+            } else {
+                None
+            };
+            let Some(p) = unit else {
+                add_term(m, n, w, &t.a, &t.b);
+                continue;
+            };
+            let (a, b) = (&t.a[..n], &t.b[..n]);
+            for j in 0..n {
+                let (aj, bj) = (a[j], b[j]);
+                if aj == 0.0 && bj == 0.0 {
+                    continue;
+                }
+                let col = &mut m.col_as_slice_mut(j)[..n];
+                if j == p {
+                    for ((c, &ai), &bi) in col.iter_mut().zip(a).zip(b) {
+                        *c += w * (ai * bj + bi * aj);
+                    }
+                } else {
+                    col[p] += w * (a[p] * bj + b[p] * aj);
+                }
+            }
+        }
     }
 
     /// m += α·A for a dense `m` of side `dim` (both triangles), without forming A.
@@ -92,20 +135,7 @@ impl SymMatrix {
             }
         }
         for t in &self.low_rank {
-            let w = 0.5 * alpha * t.weight;
-            for j in 0..self.dim {
-                let (aj, bj) = (t.a[j], t.b[j]);
-                // A column where both factors vanish gets nothing (rows are mostly sparse).
-                // Within a column the contiguous full-length loop is faster than one over
-                // the factors' support (criterion: no faster per Proposition 1 solve).
-                if aj == 0.0 && bj == 0.0 {
-                    continue;
-                }
-                let col = &mut m.col_as_slice_mut(j)[..self.dim];
-                for ((c, &ai), &bi) in col.iter_mut().zip(&t.a).zip(&t.b) {
-                    *c += w * (ai * bj + bi * aj);
-                }
-            }
+            add_term(m, self.dim, 0.5 * alpha * t.weight, &t.a, &t.b);
         }
     }
 
@@ -193,6 +223,32 @@ impl SymMatrix {
             }
         }
         Ok(())
+    }
+}
+
+/// m += w·(a bᵀ + b aᵀ) on the leading n × n part, column by column.
+fn add_term(m: &mut Mat<f64>, n: usize, w: f64, a: &[f64], b: &[f64]) {
+    for j in 0..n {
+        let (aj, bj) = (a[j], b[j]);
+        // A column where both factors vanish gets nothing (rows are mostly sparse).
+        // Within a column the contiguous full-length loop is faster than one over
+        // the factors' support (criterion: no faster per Proposition 1 solve).
+        if aj == 0.0 && bj == 0.0 {
+            continue;
+        }
+        let col = &mut m.col_as_slice_mut(j)[..n];
+        for ((c, &ai), &bi) in col.iter_mut().zip(a).zip(b) {
+            *c += w * (ai * bj + bi * aj);
+        }
+    }
+}
+
+/// The index of the only nonzero of `v`, if it has exactly one.
+fn single_nonzero(v: &[f64]) -> Option<usize> {
+    let mut nz = v.iter().enumerate().filter(|(_, x)| **x != 0.0).map(|(i, _)| i);
+    match (nz.next(), nz.next()) {
+        (Some(i), None) => Some(i),
+        _ => None,
     }
 }
 
@@ -472,6 +528,14 @@ mod tests {
             let x = faer::Mat::<f64>::from_fn(n, n, |p, q| 1.0 / (1.0 + p as f64 + q as f64));
             let mut m = faer::Mat::<f64>::zeros(n + 1, n + 1);
             a.add_scaled_to(&mut m, -2.0);
+            // On a matrix without −0 the unit-factor shortcut gives the same bits.
+            let mut clean = faer::Mat::<f64>::zeros(n + 1, n + 1);
+            a.add_scaled_to_clean(&mut clean, -2.0);
+            for q in 0..=n {
+                for p in 0..=n {
+                    assert_eq!(clean[(p, q)].to_bits(), m[(p, q)].to_bits(), "case {case}");
+                }
+            }
             let mut want = 0.0;
             for q in 0..n {
                 for p in 0..n {

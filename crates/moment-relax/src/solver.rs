@@ -4,6 +4,8 @@ use faer::Mat;
 
 use crate::error::RelaxError;
 use crate::sdp::SdpProblem;
+#[cfg(doc)]
+use crate::sdp::SymMatrix;
 
 /// Terminal status of an SDP solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -274,7 +276,8 @@ fn residuals_given(
 /// `c` − Σᵢ yᵢ A_{i,b} over the rows with a nonzero yᵢ and a nonempty matrix in block b, in
 /// the order of the rows: the dual residual's matrix as [`residuals`] forms it, shared by the
 /// recoveries so that the slack they build and the residual evaluated from it agree to the
-/// bit.
+/// bit. `c` must hold no −0 ([`SymMatrix::to_dense`]'s or zeros;
+/// [`SymMatrix::add_scaled_to_clean`]).
 pub(crate) fn c_minus_adjoint(problem: &SdpProblem, b: usize, y: &[f64], c: Mat<f64>) -> Mat<f64> {
     let mut r = c;
     for (con, &yi) in problem.constraints.iter().zip(y) {
@@ -282,7 +285,8 @@ pub(crate) fn c_minus_adjoint(problem: &SdpProblem, b: usize, y: &[f64], c: Mat<
         if a.is_empty() || yi == 0.0 {
             continue;
         }
-        a.add_scaled_to(&mut r, -yi);
+        // r started from C's dense form (or zeros) and only ever gets additions: no −0.
+        a.add_scaled_to_clean(&mut r, -yi);
     }
     r
 }

@@ -284,7 +284,8 @@ fn frob2_of(a: &SymMatrix, scratch: &mut NormScratch) -> f64 {
         }
         return s;
     }
-    a.add_scaled_to(dense, 1.0);
+    // The scratch is zeros between calls (reset with +0 below): no −0 in it.
+    a.add_scaled_to_clean(dense, 1.0);
     let mut s = 0.0;
     for &j in support.iter() {
         let col = dense.col_as_slice_mut(j);
