@@ -369,7 +369,8 @@ impl Model {
                 k
             };
             for &(rhs, slack) in &sides[..n_sides] {
-                let mut terms = Vec::new();
+                let n_terms = con.a_blocks.iter().map(|a| a.entries.len() + a.low_rank.len()).sum();
+                let mut terms = Vec::with_capacity(n_terms);
                 for (b, a) in con.a_blocks.iter().enumerate() {
                     push_matrix(a, b, &mut dicts[b], &mut terms);
                 }
