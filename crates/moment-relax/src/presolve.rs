@@ -28,11 +28,12 @@
 //! takes 77 µs against 263 µs for the eigen-decomposition of Σ ÂᵢÂᵢᵀ it replaced.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use faer::{Mat, Side};
 
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
-use crate::solver::{SdpSolution, SdpStatus};
+use crate::solver::{SdpSolution, SdpStatus, c_minus_adjoint};
 
 /// R is spanned by the generators of the rows: the coordinates of their entries and of their
 /// single-entry term factors (kept as unit coordinates) and their other term factors. A dense
@@ -45,6 +46,25 @@ const RANK_OUT: f64 = 1e-11;
 const ROW_OUT: f64 = 1e-12;
 /// C_NN must be positive definite: its smallest eigenvalue above this fraction of ‖C‖_max.
 const DEFINITE: f64 = 1e-10;
+
+/// The hasher of [`reduce_block`]'s map of factors: its keys are FNV hashes of the factors'
+/// bits already, so one multiply spreads them (SipHash cost more than the rest of a lookup).
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0 ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
 
 /// What one reduced block keeps for the recovery.
 #[derive(Debug, Clone)]
@@ -172,10 +192,10 @@ impl RangeReduction {
         if !self.fits(original, &sol) {
             return sol;
         }
-        let mut sol = self.map_back(original, sol);
+        let (mut sol, dual) = self.map_back(original, sol);
         if sol.status != SdpStatus::Infeasible && sol.status != SdpStatus::Unbounded {
             // The mapped solution has `original`'s shapes (checked above), the only error.
-            let _ = sol.evaluate_valid(original);
+            let _ = sol.evaluate_with(original, &dual);
         }
         sol
     }
@@ -194,11 +214,19 @@ impl RangeReduction {
     }
 
     /// [`Self::recover_valid`] without evaluating the objectives and residuals on `original`
-    /// (a caller that maps the solution further evaluates it once, at the end).
-    pub(crate) fn map_back(&self, original: &SdpProblem, mut sol: SdpSolution) -> SdpSolution {
+    /// (a caller that maps the solution further evaluates it once, at the end). Alongside,
+    /// per block, C_b − Σᵢ yᵢ A_{i,b} on `original` where the slack was built from it (for
+    /// [`SdpSolution::evaluate_with`] and the leaf recovery, which need the same matrix).
+    pub(crate) fn map_back(
+        &self,
+        original: &SdpProblem,
+        mut sol: SdpSolution,
+    ) -> (SdpSolution, Vec<Option<Mat<f64>>>) {
+        let mut dual = Vec::new();
         if !self.fits(original, &sol) {
-            return sol;
+            return (sol, dual);
         }
+        dual.resize(self.blocks.len(), None);
         for (b, red) in self.blocks.iter().enumerate() {
             let Some(red) = red else {
                 continue;
@@ -210,13 +238,10 @@ impl RangeReduction {
             let s_full = if sol.status == SdpStatus::Infeasible {
                 congruence(&red.basis, s)
             } else {
-                let mut z = original.c_blocks[b].to_dense();
+                let z = c_minus_adjoint(original, b, &sol.y, original.c_blocks[b].to_dense());
                 let mut residual = red.cost.clone();
-                for ((con, small), &yi) in
-                    original.constraints.iter().zip(&self.reduced.constraints).zip(&sol.y)
-                {
+                for (small, &yi) in self.reduced.constraints.iter().zip(&sol.y) {
                     if yi != 0.0 {
-                        con.a_blocks[b].add_scaled_to(&mut z, -yi);
                         small.a_blocks[b].add_scaled_to(&mut residual, -yi);
                     }
                 }
@@ -228,11 +253,13 @@ impl RangeReduction {
                 }
                 let lifted = congruence(&red.basis, &residual);
                 let n = z.nrows();
-                Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)])
+                let s_full = Mat::from_fn(n, n, |i, j| z[(i, j)] - lifted[(i, j)]);
+                dual[b] = Some(z);
+                s_full
             };
             sol.s_blocks[b] = s_full;
         }
-        sol
+        (sol, dual)
     }
 }
 
@@ -296,7 +323,8 @@ fn frobenius_norm(a: &SymMatrix) -> f64 {
             .sum();
         s += 2.0 * wk * cross;
         for (l, (al, bl, wl)) in terms.iter().enumerate().skip(k) {
-            let g = 0.5 * (dot(ak, al) * dot(bk, bl) + dot(ak, bl) * dot(bk, al));
+            let [aa, bb, ab, ba] = dot4(ak, bk, al, bl);
+            let g = 0.5 * (aa * bb + ab * ba);
             s += if l == k { wk * wk * g } else { 2.0 * wk * wl * g };
         }
     }
@@ -376,6 +404,23 @@ fn rest_dots(f: &[f64], rest: &[usize], basis: &[Vec<f64>], buf: &mut Vec<f64>, 
     }
 }
 
+/// [dot(a, c), dot(b, d), dot(a, d), dot(b, c)] over equally long factors, each summed in
+/// order from −0 as [`dot`] sums it: one loop with four independent sums, since one sum alone
+/// stalls on the latency of each of its additions (the Frobenius norm of a row with many
+/// terms is made of these).
+fn dot4(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> [f64; 4] {
+    let n = a.len();
+    let (b, c, d) = (&b[..n], &c[..n], &d[..n]);
+    let mut s = [-0.0_f64; 4];
+    for i in 0..n {
+        s[0] += a[i] * c[i];
+        s[1] += b[i] * d[i];
+        s[2] += a[i] * d[i];
+        s[3] += b[i] * c[i];
+    }
+    s
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -449,7 +494,7 @@ fn reduce_block(
     // The first factor seen with each hash of its bits on the remaining coordinates: a repeat
     // (a row's factor that the complementarity row uses again) is in R already. A hash shared
     // by different factors only means the later one is orthogonalized as usual.
-    let mut seen: HashMap<u64, &[f64]> = HashMap::new();
+    let mut seen: HashMap<u64, &[f64], BuildHasherDefault<KeyHasher>> = HashMap::default();
     for con in &problem.constraints {
         for f in factors(&con.a_blocks[b]) {
             if dirs.len() == nr {
@@ -496,12 +541,13 @@ fn reduce_block(
     // The complement of the directions within the remaining coordinates.
     let out = nr - kd;
     let mut comp: Vec<Vec<f64>> = Vec::with_capacity(out);
+    let mut e = vec![0.0; nr];
     for threshold in [0.5, 1e-3] {
         for c in 0..nr {
             if comp.len() == out {
                 break;
             }
-            let mut e = vec![0.0; nr];
+            e.fill(0.0);
             e[c] = 1.0;
             orthogonalize(&mut e, &dirs);
             orthogonalize(&mut e, &comp);
@@ -648,10 +694,13 @@ fn reduce_block(
         // A direction component below 1e-15 of the factor's part off the unit coordinates is
         // the round-off of a zero inner product (the unit components are exact copies).
         let f_rest = rest.iter().fold(0.0_f64, |m, &j| m.max(f[j].abs()));
-        rest_dots(f, &rest, &dirs, &mut gather, &mut v[nu..]);
-        for x in &mut v[nu..] {
-            if x.abs() <= 1e-15 * f_rest {
-                *x = 0.0;
+        // A factor on unit coordinates only (most of them) has no direction components.
+        if f_rest != 0.0 {
+            rest_dots(f, &rest, &dirs, &mut gather, &mut v[nu..]);
+            for x in &mut v[nu..] {
+                if x.abs() <= 1e-15 * f_rest {
+                    *x = 0.0;
+                }
             }
         }
         v

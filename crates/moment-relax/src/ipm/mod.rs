@@ -220,14 +220,19 @@ impl SdpSolver for NativeIpm {
             sol.iterations = iterations;
         }
         // Each map leads to the next one's reduced problem; the last evaluates on `problem`.
+        // The range reduction's C − 𝒜ᵀy goes on to the leaf recovery when the two are
+        // adjacent; after the linear elimination the leaf problem's rows are not the ones it
+        // was formed from, and the leaf recovery forms it from its own.
+        let mut dual = Vec::new();
         if let Some(r) = &reduction {
-            sol = if linear.is_some() || leaves.is_some() {
-                r.map_back(middle, sol)
+            if linear.is_some() || leaves.is_some() {
+                (sol, dual) = r.map_back(middle, sol);
             } else {
-                r.recover_valid(problem, sol)
-            };
+                sol = r.recover_valid(problem, sol);
+            }
         }
         if let Some(l) = &linear {
+            dual.clear();
             sol = if leaves.is_some() {
                 l.map_back(outer, sol)
             } else {
@@ -235,7 +240,7 @@ impl SdpSolver for NativeIpm {
             };
         }
         if let Some(l) = &leaves {
-            sol = l.recover_valid(problem, sol);
+            sol = l.recover_with(problem, sol, dual);
         }
         if reduced {
             // The residuals are the original problem's now: an optimum that misses the
