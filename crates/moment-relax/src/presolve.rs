@@ -48,7 +48,9 @@ const ROW_OUT: f64 = 1e-12;
 const DEFINITE: f64 = 1e-10;
 
 /// The hasher of [`reduce_block`]'s map of factors: its keys are FNV hashes of the factors'
-/// bits already, so one multiply spreads them (SipHash cost more than the rest of a lookup).
+/// bits already, so a multiply and a fold spread them (SipHash cost more than the rest of a
+/// lookup). The fold matters: the FNV step's low bits depend only on the values' low bits,
+/// which are zero for integers and dyadic values, and the map picks buckets by the low bits.
 #[derive(Default)]
 struct KeyHasher(u64);
 
@@ -62,7 +64,8 @@ impl Hasher for KeyHasher {
         }
     }
     fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0 ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let x = (self.0 ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        self.0 = x ^ (x >> 32);
     }
 }
 

@@ -84,7 +84,9 @@ impl SymMatrix {
     /// alone, such as [`Self::to_dense`]'s, stays so), with the same result bit for bit and
     /// less work on a term with a unit factor (a factor with a single nonzero at p): outside
     /// row and column p such a term adds w·(±0) = ±0, which leaves every entry but −0 as it
-    /// is, so only row p of the other columns and column p are visited.
+    /// is, so only row p of the other columns and column p are visited. Terms with a
+    /// non-finite weight or factor entry, or factors of another length than the side, take
+    /// the full loop, whose NaNs the shortcut would skip.
     pub(crate) fn add_scaled_to_clean(&self, m: &mut Mat<f64>, alpha: f64) {
         for &(i, j, v) in &self.entries {
             m[(i, j)] += alpha * v;
@@ -95,17 +97,19 @@ impl SymMatrix {
         let n = self.dim;
         for t in &self.low_rank {
             let w = 0.5 * alpha * t.weight;
-            // A non-finite w turns the zero addends into NaN: the full loop then.
-            let unit = if w.is_finite() {
-                single_nonzero(&t.a).or_else(|| single_nonzero(&t.b))
-            } else {
-                None
-            };
+            // A non-finite w or factor entry turns the zero addends into NaN, and a factor
+            // longer than the side (unvalidated input) may hold its nonzero past it: the full
+            // loop then.
+            let (a, b) = (&t.a[..n.min(t.a.len())], &t.b[..n.min(t.b.len())]);
+            let clean = w.is_finite()
+                && a.len() == n
+                && b.len() == n
+                && a.iter().chain(b).all(|v| v.is_finite());
+            let unit = if clean { single_nonzero(a).or_else(|| single_nonzero(b)) } else { None };
             let Some(p) = unit else {
                 add_term(m, n, w, &t.a, &t.b);
                 continue;
             };
-            let (a, b) = (&t.a[..n], &t.b[..n]);
             for j in 0..n {
                 let (aj, bj) = (a[j], b[j]);
                 if aj == 0.0 && bj == 0.0 {
@@ -544,6 +548,27 @@ mod tests {
                 }
             }
             assert!((a.dot(&x) - want).abs() < 1e-12, "case {case}: {} vs {want}", a.dot(&x));
+        }
+    }
+
+    /// A review's cases: on unvalidated terms the unit-factor shortcut must neither index past
+    /// the side (a factor longer than it, with its nonzero beyond) nor skip the NaN that an
+    /// infinite entry of the other factor makes.
+    #[test]
+    fn dense_forms_of_malformed_terms_match_the_full_loop() {
+        let mut long = SymMatrix::zeros(2);
+        long.add_outer(1.0, vec![0.0, 0.0, 1.0], vec![1.0, 1.0, 1.0]);
+        let mut inf = SymMatrix::zeros(2);
+        inf.add_outer(1.0, vec![1.0, 0.0], vec![1.0, f64::INFINITY]);
+        for a in [long, inf] {
+            let mut full = faer::Mat::<f64>::zeros(2, 2);
+            a.add_scaled_to(&mut full, 1.0);
+            let dense = a.to_dense();
+            for q in 0..2 {
+                for p in 0..2 {
+                    assert_eq!(dense[(p, q)].to_bits(), full[(p, q)].to_bits(), "{a:?}");
+                }
+            }
         }
     }
 }

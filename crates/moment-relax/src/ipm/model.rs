@@ -240,9 +240,9 @@ fn push_matrix(a: &SymMatrix, block: usize, dict: &mut DictBuilder, out: &mut Ve
     }
 }
 
-/// ‖A‖²_F, with A added into `scratch.dense` (zero on entry and on return, side ≥ A's)
-/// rather than into a fresh dense matrix, and summed over the rows and columns A touches
-/// only: the same nonzero squares in the same order as a sum over the whole matrix (the
+/// ‖A‖²_F. A row of one term and no entries sums its squares directly; otherwise A is added
+/// into `scratch.dense` (zero on entry and on return, side ≥ A's) rather than into a fresh
+/// dense matrix, and summed over the rows and columns A touches only: the same nonzero squares in the same order as a sum over the whole matrix (the
 /// skipped entries are exact zeros), without an allocation per row or n² work for a row that
 /// touches a few coordinates.
 fn frob2_of(a: &SymMatrix, scratch: &mut NormScratch) -> f64 {
