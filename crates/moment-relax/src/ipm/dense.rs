@@ -105,11 +105,14 @@ pub(crate) fn zip_sum4(
 /// m ← ½(m + mᵀ).
 pub(crate) fn symmetrize(m: &mut Mat<f64>) {
     let n = m.nrows();
+    // A local view keeps the pointer and strides in registers (through `&mut Mat` they were
+    // reloaded after every store).
+    let mut v = m.as_mut();
     for j in 0..n {
         for i in (j + 1)..n {
-            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
+            let x = 0.5 * (v[(i, j)] + v[(j, i)]);
+            v[(i, j)] = x;
+            v[(j, i)] = x;
         }
     }
 }

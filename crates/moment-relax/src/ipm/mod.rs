@@ -1422,21 +1422,24 @@ fn set_scaled_identity(x: &mut Mat<f64>, v: f64) {
 fn gram(bm: &model::BlockModel, k: &Mat<f64>, kw: &mut Mat<f64>, out: &mut Mat<f64>) {
     let nu = bm.n_units();
     let nd = bm.n_dense();
+    // Local views, so that the stores do not reload the matrices' pointers and strides.
+    let (kr, mut o) = (k.as_ref(), out.as_mut());
     for (p, &ip) in bm.units.iter().enumerate() {
         for (q, &iq) in bm.units.iter().enumerate() {
-            out[(p, q)] = k[(ip, iq)];
+            o[(p, q)] = kr[(ip, iq)];
         }
     }
     if nd > 0 {
-        dense::mul(kw.as_mut(), k.as_ref(), bm.dense.as_ref());
+        dense::mul(kw.as_mut(), kr, bm.dense.as_ref());
+        let kwr = kw.as_ref();
         for (p, &ip) in bm.units.iter().enumerate() {
             for q in 0..nd {
-                let v = kw[(ip, q)];
-                out[(p, nu + q)] = v;
-                out[(nu + q, p)] = v;
+                let v = kwr[(ip, q)];
+                o[(p, nu + q)] = v;
+                o[(nu + q, p)] = v;
             }
         }
-        dense::mul(out.as_mut().submatrix_mut(nu, nu, nd, nd), bm.dense.transpose(), kw.as_ref());
+        dense::mul(o.submatrix_mut(nu, nu, nd, nd), bm.dense.transpose(), kwr);
     }
 }
 
@@ -1503,10 +1506,13 @@ fn adjoint(model: &Model, v: &[f64], bw: &mut [BlockWork]) {
             dense::mul_add(w.v.as_mut(), bm.dense.as_ref(), w.s.as_ref(), 0.5);
         }
         dense::mul(w.adj_tmp.as_mut(), w.v.as_ref(), bm.dense.transpose());
-        let n = bm.n;
-        for j in 0..n {
-            for i in 0..n {
-                w.adj[(i, j)] += w.adj_tmp[(i, j)] + w.adj_tmp[(j, i)];
+        // Column slices of adj and a view of adj_tmp held apart: through `w` the matrices'
+        // pointers were reloaded on every entry (the write to adj might have moved them).
+        let (adj, tmp) = (&mut w.adj, w.adj_tmp.as_ref());
+        for j in 0..bm.n {
+            let (aj, tj) = (adj.col_as_slice_mut(j), tmp.col(j));
+            for (i, a) in aj.iter_mut().enumerate() {
+                *a += tj[i] + tmp[(j, i)];
             }
         }
     }
