@@ -24,8 +24,8 @@
 //! reduced solution and t's dual slack is the sum of the multipliers of its pairs with L₀
 //! (≥ 0). Dropped rows get 0.
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
+use crate::hash::{MixState, mix_words};
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix, SymOuter};
 use crate::solver::{SdpSolution, SdpStatus};
 
@@ -150,9 +150,10 @@ fn push_matrix(a: &SymMatrix, b: u32, w: f64, out: &mut Vec<(Key, f64)>) {
     }
 }
 
-fn sort_merge(mut v: Vec<(Key, f64)>) -> Vec<(Key, f64)> {
+/// `v` sorted by key, with the values of a repeated key added up.
+fn sort_merge<K: Ord + Copy>(mut v: Vec<(K, f64)>) -> Vec<(K, f64)> {
     v.sort_by_key(|e| e.0);
-    let mut out: Vec<(Key, f64)> = Vec::with_capacity(v.len());
+    let mut out: Vec<(K, f64)> = Vec::with_capacity(v.len());
     for (k, c) in v {
         match out.last_mut() {
             Some(last) if last.0 == k => last.1 += c,
@@ -176,36 +177,16 @@ fn row_form(con: &SdpConstraint, sigma: f64, skip: Option<usize>) -> Form {
     Form { coefs: sort_merge(v), constant: 0.0 }
 }
 
-/// The support's fingerprint (already mixed, so the map hashes it as is).
+/// The support's fingerprint, the key of [`Implications`]' map.
 fn fingerprint(coefs: &[(Key, f64)]) -> u64 {
-    let mut h = 0x9e37_79b9_7f4a_7c15_u64;
-    for &((b, i, j), _) in coefs {
-        for v in [b, i, j] {
-            h = (h.rotate_left(5) ^ u64::from(v)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-        }
-    }
-    h
+    mix_words(
+        coefs
+            .iter()
+            .map(|&((b, i, j), _)| (u64::from(b) << 40) ^ (u64::from(i) << 20) ^ u64::from(j)),
+    )
 }
 
-/// Passes a fingerprint through (SipHash over it was a tenth of the elimination's time).
-#[derive(Default)]
-struct PassHasher(u64);
-
-impl Hasher for PassHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = v;
-    }
-}
-
-type ByFingerprint = HashMap<u64, Vec<(Form, bool)>, BuildHasherDefault<PassHasher>>;
+type ByFingerprint = HashMap<u64, Vec<(Form, bool)>, MixState>;
 
 /// The kept rows as forms f ≥ 0 (equalities as f = 0), indexed by their support.
 struct Implications {
@@ -576,15 +557,7 @@ impl LinearElimination {
             lin.extend(con.a_lin.iter().filter(|&&(j, _)| j != k).map(|&(j, v)| (j, w * v)));
             lower += w * if bd.sigma > 0.0 { con.lower } else { con.upper };
         }
-        lin.sort_by_key(|e| e.0);
-        let mut a_lin: Vec<(usize, f64)> = Vec::with_capacity(lin.len());
-        for (j, v) in lin {
-            match a_lin.last_mut() {
-                Some(last) if last.0 == j => last.1 += v,
-                _ => a_lin.push((j, v)),
-            }
-        }
-        SdpConstraint { a_blocks, a_lin, lower, upper: f64::INFINITY }
+        SdpConstraint { a_blocks, a_lin: sort_merge(lin), lower, upper: f64::INFINITY }
     }
 
     /// The reduced SDP.

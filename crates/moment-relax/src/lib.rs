@@ -6,6 +6,7 @@ mod chordal;
 mod clarabel_backend;
 mod error;
 mod fourier;
+mod hash;
 mod ipm;
 mod leaf;
 mod moment;

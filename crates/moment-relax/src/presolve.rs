@@ -28,10 +28,10 @@
 //! takes 77 µs against 263 µs for the eigen-decomposition of Σ ÂᵢÂᵢᵀ it replaced.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
 use faer::{Mat, Side};
 
+use crate::hash::MixState;
 use crate::sdp::{SdpConstraint, SdpProblem, SymMatrix};
 use crate::solver::{SdpSolution, SdpStatus, c_minus_adjoint};
 
@@ -46,28 +46,6 @@ const RANK_OUT: f64 = 1e-11;
 const ROW_OUT: f64 = 1e-12;
 /// C_NN must be positive definite: its smallest eigenvalue above this fraction of ‖C‖_max.
 const DEFINITE: f64 = 1e-10;
-
-/// The hasher of [`reduce_block`]'s map of factors: its keys are FNV hashes of the factors'
-/// bits already, so a multiply and a fold spread them (SipHash cost more than the rest of a
-/// lookup). The fold matters: the FNV step's low bits depend only on the values' low bits,
-/// which are zero for integers and dyadic values, and the map picks buckets by the low bits.
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        let x = (self.0 ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        self.0 = x ^ (x >> 32);
-    }
-}
 
 /// What one reduced block keeps for the recovery.
 #[derive(Debug, Clone)]
@@ -497,7 +475,7 @@ fn reduce_block(
     // The first factor seen with each hash of its bits on the remaining coordinates: a repeat
     // (a row's factor that the complementarity row uses again) is in R already. A hash shared
     // by different factors only means the later one is orthogonalized as usual.
-    let mut seen: HashMap<u64, &[f64], BuildHasherDefault<KeyHasher>> = HashMap::default();
+    let mut seen: HashMap<u64, &[f64], MixState> = HashMap::default();
     for con in &problem.constraints {
         for f in factors(&con.a_blocks[b]) {
             if dirs.len() == nr {

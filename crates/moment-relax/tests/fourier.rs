@@ -8,7 +8,7 @@
 
 mod common;
 
-use faer::{Mat, Side};
+use faer::Mat;
 use moment_relax::{
     AffineForm, IpmSettings, LeafElimination, LinearElimination, NativeIpm, Polynomial, Pop,
     Relaxation, SdpConstraint, SdpProblem, SdpSolution, SdpSolver, SdpStatus,
@@ -24,26 +24,6 @@ fn solve(p: &SdpProblem, eliminate_linear: bool) -> SdpSolution {
     NativeIpm::new(settings).solve(p).expect("valid SDP")
 }
 
-fn min_eig(m: &Mat<f64>) -> f64 {
-    if m.nrows() == 0 {
-        return 0.0;
-    }
-    m.self_adjoint_eigen(Side::Lower).expect("eigen").S()[0]
-}
-
-fn max_abs(m: &Mat<f64>) -> f64 {
-    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].abs())).fold(0.0, f64::max)
-}
-
-/// C − Σ yᵢAᵢ of block b.
-fn dual_slack(p: &SdpProblem, y: &[f64], b: usize) -> Mat<f64> {
-    let mut s = p.c_blocks[b].to_dense();
-    for (con, &yi) in p.constraints.iter().zip(y) {
-        con.a_blocks[b].add_scaled_to(&mut s, -yi);
-    }
-    s
-}
-
 /// c_lin − Σ yᵢ a_{i,lin}.
 fn lin_slack(p: &SdpProblem, y: &[f64]) -> Vec<f64> {
     let mut s = p.c_lin.clone();
@@ -56,24 +36,10 @@ fn lin_slack(p: &SdpProblem, y: &[f64]) -> Vec<f64> {
 }
 
 /// The solves with and without the elimination agree, and the mapped-back solution is a
-/// primal–dual solution of `p`.
+/// primal–dual solution of `p`, its linear part included (x_lin ≥ 0, c_lin − Bᵀy ≥ 0).
 fn agree(p: &SdpProblem, what: &str) -> Result<(), String> {
-    let whole = solve(p, false);
-    let reduced = solve(p, true);
-    if whole.status != SdpStatus::Optimal || reduced.status != SdpStatus::Optimal {
-        return Err(format!(
-            "{what}: status {:?} whole, {:?} reduced",
-            whole.status, reduced.status
-        ));
-    }
-    let (a, b) = (whole.primal_objective, reduced.primal_objective);
-    if (a - b).abs() > 1e-6 * (1.0 + a.abs()) {
-        return Err(format!("{what}: value {a} whole, {b} reduced"));
-    }
-    let r = reduced.residuals;
-    if r.primal > 1e-6 || r.dual > 1e-6 || r.gap > 1e-6 {
-        return Err(format!("{what}: residuals on the original {r:?}"));
-    }
+    let off = IpmSettings { eliminate_linear: false, ..IpmSettings::default() };
+    let reduced = common::agree_reduced(p, what, &off, &IpmSettings::default())?;
     if reduced.x_lin.len() != p.n_lin() || reduced.y.len() != p.constraints.len() {
         return Err(format!("{what}: shapes of x_lin or y"));
     }
@@ -85,17 +51,6 @@ fn agree(p: &SdpProblem, what: &str) -> Result<(), String> {
     let sscale = 1.0 + sl.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if sl[..p.n_nonneg].iter().any(|&v| v < -1e-6 * sscale) {
         return Err(format!("{what}: negative c_lin − Bᵀy {sl:?}"));
-    }
-    for (k, x) in reduced.x_blocks.iter().enumerate() {
-        let scale = 1.0 + max_abs(x);
-        if min_eig(x) < -1e-8 * scale {
-            return Err(format!("{what}: λmin(X_{k}) = {}", min_eig(x)));
-        }
-        let s = dual_slack(p, &reduced.y, k);
-        let scale = 1.0 + max_abs(&s);
-        if min_eig(&s) < -1e-6 * scale {
-            return Err(format!("{what}: λmin(C − 𝒜ᵀy) = {} on block {k}", min_eig(&s)));
-        }
     }
     Ok(())
 }
@@ -110,17 +65,7 @@ fn big_m(seed: u64, complementary: bool) -> (SdpProblem, usize) {
     let ns = r.random_range(1..=4);
     let nx = r.random_range(ns.max(2)..=5);
     let n = ns + nx;
-    let x = |i: usize| Polynomial::var((ns + i) as u16);
-    let z: Vec<f64> = (0..nx).map(|_| r.random_range(-2.0..2.0)).collect();
-    let g = Mat::<f64>::from_fn(nx, nx, |_, _| r.random_range(-1.0..1.0));
-    let mut f = Polynomial::zero();
-    for i in 0..nx {
-        for j in 0..nx {
-            let q = (0..nx).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
-                + if i == j { 0.3 } else { 0.0 };
-            f = f + q * (x(i) - z[i]) * (x(j) - z[j]);
-        }
-    }
+    let f = common::random_least_squares(&mut r, ns, nx);
     let mut pop = Pop::new(n, f);
     for i in 0..ns {
         let s = Polynomial::var(i as u16);
@@ -182,15 +127,10 @@ proptest! {
 /// multipliers 1 (t + x ≥ 1) and −1 (t ≤ 1/2), and t's dual slack is 0.
 #[test]
 fn an_interval_projects_to_its_endpoints_inequality() {
-    let mut p = SdpProblem::new(vec![1], 1, 0);
-    p.c_blocks[0].add_entry(0, 0, 1.0);
-    let mut lo = SdpConstraint::new(&[1], 1.0, f64::INFINITY);
-    lo.a_blocks[0].add_entry(0, 0, 1.0);
-    lo.a_lin.push((0, 1.0));
-    p.constraints.push(lo);
-    let mut up = SdpConstraint::new(&[1], f64::NEG_INFINITY, 0.5);
-    up.a_lin.push((0, 1.0));
-    p.constraints.push(up);
+    let p = min_x_with(vec![
+        row1(1.0, &[(0, 1.0)], 1.0, f64::INFINITY),
+        row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 0.5),
+    ]);
     let fm = LinearElimination::new(&p).expect("t has no cost");
     assert_eq!(fm.eliminated(), vec![0]);
     let red = fm.problem();
@@ -214,12 +154,7 @@ fn an_interval_projects_to_its_endpoints_inequality() {
 /// comes back as the largest of them (min x with t + x ≥ 1, t ≥ 0 has x = 0, t = 1).
 #[test]
 fn a_variable_without_upper_bounds_takes_its_rows_along() {
-    let mut p = SdpProblem::new(vec![1], 1, 0);
-    p.c_blocks[0].add_entry(0, 0, 1.0);
-    let mut lo = SdpConstraint::new(&[1], 1.0, f64::INFINITY);
-    lo.a_blocks[0].add_entry(0, 0, 1.0);
-    lo.a_lin.push((0, 1.0));
-    p.constraints.push(lo);
+    let p = min_x_with(vec![row1(1.0, &[(0, 1.0)], 1.0, f64::INFINITY)]);
     let fm = LinearElimination::new(&p).expect("t has no cost");
     assert!(fm.problem().constraints.is_empty());
     let sol = solve(&p, true);
@@ -320,11 +255,18 @@ fn holds_at(p: &SdpProblem, x: f64, tol: f64) -> bool {
 
 /// x = X₀₀ ≥ 0, t ≥ 0 (no cost): x + t ≥ c, t ≤ 0 and a far, inactive t ≤ big.
 fn far_bound(c: f64, big: f64) -> SdpProblem {
+    min_x_with(vec![
+        row1(1.0, &[(0, 1.0)], c, f64::INFINITY),
+        row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 0.0),
+        row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, big),
+    ])
+}
+
+/// min x over X = [x] ⪰ 0 and one nonnegative t without cost, subject to `rows`.
+fn min_x_with(rows: Vec<SdpConstraint>) -> SdpProblem {
     let mut p = SdpProblem::new(vec![1], 1, 0);
     p.c_blocks[0].add_entry(0, 0, 1.0);
-    p.constraints.push(row1(1.0, &[(0, 1.0)], c, f64::INFINITY));
-    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, 0.0));
-    p.constraints.push(row1(0.0, &[(0, 1.0)], f64::NEG_INFINITY, big));
+    p.constraints = rows;
     p
 }
 

@@ -5,7 +5,8 @@
 //! there, X ⪰ 0, C − 𝒜ᵀy ⪰ 0). Coordinates coupled to more than one other are kept, and an
 //! infeasible relaxation stays infeasible.
 
-use faer::{Mat, Side};
+mod common;
+
 use moment_relax::{
     AffineForm, IpmSettings, LeafElimination, NativeIpm, Polynomial, Pop, Relaxation,
     SdpConstraint, SdpProblem, SdpSolution, SdpSolver, SdpStatus, SymMatrix,
@@ -19,56 +20,10 @@ fn solve(p: &SdpProblem, eliminate_leaves: bool) -> SdpSolution {
     NativeIpm::new(settings).solve(p).expect("valid SDP")
 }
 
-fn min_eig(m: &Mat<f64>) -> f64 {
-    m.self_adjoint_eigen(Side::Lower).expect("eigen").S()[0]
-}
-
-fn max_abs(m: &Mat<f64>) -> f64 {
-    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].abs())).fold(0.0, f64::max)
-}
-
-/// C − Σ yᵢAᵢ of block b.
-fn dual_slack(p: &SdpProblem, y: &[f64], b: usize) -> Mat<f64> {
-    let mut s = p.c_blocks[b].to_dense();
-    for (con, &yi) in p.constraints.iter().zip(y) {
-        con.a_blocks[b].add_scaled_to(&mut s, -yi);
-    }
-    s
-}
-
 /// Both solves agree, and the mapped-back solution is a PSD primal–dual solution of `p`.
 fn agree(p: &SdpProblem, what: &str) -> Result<(), String> {
-    let whole = solve(p, false);
-    let reduced = solve(p, true);
-    if whole.status != SdpStatus::Optimal || reduced.status != SdpStatus::Optimal {
-        return Err(format!(
-            "{what}: status {:?} whole, {:?} reduced",
-            whole.status, reduced.status
-        ));
-    }
-    let (a, b) = (whole.primal_objective, reduced.primal_objective);
-    if (a - b).abs() > 1e-6 * (1.0 + a.abs()) {
-        return Err(format!("{what}: value {a} whole, {b} reduced"));
-    }
-    let r = reduced.residuals;
-    if r.primal > 1e-6 || r.dual > 1e-6 || r.gap > 1e-6 {
-        return Err(format!("{what}: residuals on the original {r:?}"));
-    }
-    for (k, x) in reduced.x_blocks.iter().enumerate() {
-        if x.nrows() != p.blocks[k] {
-            return Err(format!("{what}: X_{k} of side {} for {}", x.nrows(), p.blocks[k]));
-        }
-        let scale = 1.0 + max_abs(x);
-        if min_eig(x) < -1e-8 * scale {
-            return Err(format!("{what}: λmin(X_{k}) = {}", min_eig(x)));
-        }
-        let s = dual_slack(p, &reduced.y, k);
-        let scale = 1.0 + max_abs(&s);
-        if min_eig(&s) < -1e-6 * scale {
-            return Err(format!("{what}: λmin(C − 𝒜ᵀy) = {} on block {k}", min_eig(&s)));
-        }
-    }
-    Ok(())
+    let off = IpmSettings { eliminate_leaves: false, ..IpmSettings::default() };
+    common::agree_reduced(p, what, &off, &IpmSettings::default()).map(|_| ())
 }
 
 /// min (x − z)ᵀQ(x − z) + Σ (cᵢsᵢ + dᵢsᵢ²) over s ∈ {0, 1}^ns (sᵢ² = sᵢ) and x, with big-M
@@ -79,17 +34,7 @@ fn mixed_binary(seed: u64) -> (SdpProblem, usize) {
     let ns = r.random_range(1..=4);
     let nx = r.random_range(2..=4);
     let n = ns + nx;
-    let x = |i: usize| Polynomial::var((ns + i) as u16);
-    let z: Vec<f64> = (0..nx).map(|_| r.random_range(-2.0..2.0)).collect();
-    let g = Mat::<f64>::from_fn(nx, nx, |_, _| r.random_range(-1.0..1.0));
-    let mut f = Polynomial::zero();
-    for i in 0..nx {
-        for j in 0..nx {
-            let q = (0..nx).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
-                + if i == j { 0.3 } else { 0.0 };
-            f = f + q * (x(i) - z[i]) * (x(j) - z[j]);
-        }
-    }
+    let mut f = common::random_least_squares(&mut r, ns, nx);
     for i in 0..ns {
         let s = Polynomial::var(i as u16);
         f = f + r.random_range(-1.0..1.0) * &s + r.random_range(-1.0..1.0) * (&s * &s);

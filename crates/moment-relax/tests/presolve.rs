@@ -6,8 +6,8 @@
 
 mod common;
 
-use common::pivot;
-use faer::{Mat, Side};
+use common::{max_abs, min_eig, pivot};
+use faer::Mat;
 use moment_relax::{
     AffineForm, IpmSettings, NativeIpm, Polynomial, Pop, RangeReduction, Relaxation, SdpConstraint,
     SdpProblem, SdpSolution, SdpSolver, SdpStatus, SymMatrix,
@@ -17,15 +17,6 @@ use proptest::prelude::*;
 fn solve(p: &SdpProblem, reduce_range: bool) -> SdpSolution {
     let settings = IpmSettings { reduce_range, ..IpmSettings::default() };
     NativeIpm::new(settings).solve(p).expect("valid SDP")
-}
-
-fn min_eig(m: &Mat<f64>) -> f64 {
-    let e = m.self_adjoint_eigen(Side::Lower).expect("eigen");
-    e.S()[0]
-}
-
-fn max_abs(m: &Mat<f64>) -> f64 {
-    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].abs())).fold(0.0, f64::max)
 }
 
 /// Both solves agree and the mapped-back solution is a PSD solution of `p`.

@@ -8,32 +8,11 @@
 //! WᵀXW and WᵀZ⁻¹W computed once per iteration give every Schur-complement entry.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
 use faer::Mat;
 
+use crate::hash::{MixState, mix_words};
 use crate::sdp::{SdpProblem, SymMatrix};
-
-/// A multiply–rotate hasher for the dictionary's keys (bit patterns of f64 vectors): the
-/// default SipHash was a tenth of building the model of a side-17 block with 50 rows.
-#[derive(Default)]
-struct BitsHasher(u64);
-
-impl Hasher for BitsHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut w = [0u8; 8];
-            w[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(w));
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
 
 /// The factor dictionary of one PSD block.
 pub(crate) struct BlockModel {
@@ -121,18 +100,14 @@ struct DictBuilder {
     n_dense: usize,
     /// The first dense factor with each hash of its bits ([`bits_hash`]), so that a factor
     /// met again is found without building a key.
-    by_hash: HashMap<u64, usize, BuildHasherDefault<BitsHasher>>,
+    by_hash: HashMap<u64, usize, MixState>,
     /// Factors whose hash an earlier, different factor has (rare), by their bits.
-    collided: HashMap<Vec<u64>, usize, BuildHasherDefault<BitsHasher>>,
+    collided: HashMap<Vec<u64>, usize, MixState>,
 }
 
-/// [`BitsHasher`]'s mix over the bit patterns of `v`.
+/// The mix of the bit patterns of `v`.
 fn bits_hash(v: &[f64]) -> u64 {
-    let mut h = BitsHasher::default();
-    for x in v {
-        h.write_u64(x.to_bits());
-    }
-    h.finish()
+    mix_words(v.iter().map(|x| x.to_bits()))
 }
 
 enum Factor {

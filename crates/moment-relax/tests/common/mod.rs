@@ -3,8 +3,11 @@
 
 pub mod pivot;
 
-use faer::Mat;
-use moment_relax::{SdpConstraint, SdpProblem, SymMatrix};
+use faer::{Mat, Side};
+use moment_relax::{
+    IpmSettings, NativeIpm, Polynomial, SdpConstraint, SdpProblem, SdpSolution, SdpSolver,
+    SdpStatus, SymMatrix,
+};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -113,4 +116,85 @@ pub fn random_sdp(seed: u64) -> SdpProblem {
         p.c_lin[k] = c;
     }
     p
+}
+
+/// λ_min of a symmetric matrix (0 for an empty one).
+pub fn min_eig(m: &Mat<f64>) -> f64 {
+    if m.nrows() == 0 {
+        return 0.0;
+    }
+    m.self_adjoint_eigen(Side::Lower).expect("eigen").S()[0]
+}
+
+/// The largest |entry|.
+pub fn max_abs(m: &Mat<f64>) -> f64 {
+    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)].abs())).fold(0.0, f64::max)
+}
+
+/// C − Σ yᵢAᵢ of block b.
+pub fn dual_slack(p: &SdpProblem, y: &[f64], b: usize) -> Mat<f64> {
+    let mut s = p.c_blocks[b].to_dense();
+    for (con, &yi) in p.constraints.iter().zip(y) {
+        con.a_blocks[b].add_scaled_to(&mut s, -yi);
+    }
+    s
+}
+
+/// A reduction's solve against the solve without it: both `Optimal` with the same value, and
+/// the reduced solve's solution, mapped back, a PSD primal–dual solution of `p` (residuals
+/// there, X ⪰ 0, C − 𝒜ᵀy ⪰ 0). Returns the reduced solve's solution for further checks.
+pub fn agree_reduced(
+    p: &SdpProblem,
+    what: &str,
+    without: &IpmSettings,
+    with: &IpmSettings,
+) -> Result<SdpSolution, String> {
+    let whole = NativeIpm::new(without.clone()).solve(p).expect("valid SDP");
+    let reduced = NativeIpm::new(with.clone()).solve(p).expect("valid SDP");
+    if whole.status != SdpStatus::Optimal || reduced.status != SdpStatus::Optimal {
+        return Err(format!(
+            "{what}: status {:?} whole, {:?} reduced",
+            whole.status, reduced.status
+        ));
+    }
+    let (a, b) = (whole.primal_objective, reduced.primal_objective);
+    if (a - b).abs() > 1e-6 * (1.0 + a.abs()) {
+        return Err(format!("{what}: value {a} whole, {b} reduced"));
+    }
+    let r = reduced.residuals;
+    if r.primal > 1e-6 || r.dual > 1e-6 || r.gap > 1e-6 {
+        return Err(format!("{what}: residuals on the original {r:?}"));
+    }
+    for (k, x) in reduced.x_blocks.iter().enumerate() {
+        if x.nrows() != p.blocks[k] {
+            return Err(format!("{what}: X_{k} of side {} for {}", x.nrows(), p.blocks[k]));
+        }
+        let scale = 1.0 + max_abs(x);
+        if min_eig(x) < -1e-8 * scale {
+            return Err(format!("{what}: λmin(X_{k}) = {}", min_eig(x)));
+        }
+        let s = dual_slack(p, &reduced.y, k);
+        let scale = 1.0 + max_abs(&s);
+        if min_eig(&s) < -1e-6 * scale {
+            return Err(format!("{what}: λmin(C − 𝒜ᵀy) = {} on block {k}", min_eig(&s)));
+        }
+    }
+    Ok(reduced)
+}
+
+/// (x − z)ᵀQ(x − z) over the variables x_i = `offset` + i (i < nx), with z uniform in
+/// [−2, 2] and Q = GGᵀ + 0.3I for G uniform in [−1, 1] (drawn in that order).
+pub fn random_least_squares(r: &mut StdRng, offset: usize, nx: usize) -> Polynomial {
+    let x = |i: usize| Polynomial::var((offset + i) as u16);
+    let z: Vec<f64> = (0..nx).map(|_| r.random_range(-2.0..2.0)).collect();
+    let g = Mat::<f64>::from_fn(nx, nx, |_, _| r.random_range(-1.0..1.0));
+    let mut f = Polynomial::zero();
+    for i in 0..nx {
+        for j in 0..nx {
+            let q = (0..nx).map(|k| g[(i, k)] * g[(j, k)]).sum::<f64>()
+                + if i == j { 0.3 } else { 0.0 };
+            f = f + q * (x(i) - z[i]) * (x(j) - z[j]);
+        }
+    }
+    f
 }
