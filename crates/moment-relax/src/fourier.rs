@@ -91,25 +91,12 @@ struct Form {
 }
 
 impl Form {
-    /// self + w·other (sorted merge).
-    fn add_scaled(&self, other: &Form, w: f64) -> Form {
-        let (a, b) = (&self.coefs, &other.coefs);
-        let mut out = Vec::with_capacity(a.len() + b.len());
-        let (mut i, mut j) = (0, 0);
-        while i < a.len() || j < b.len() {
-            if j == b.len() || (i < a.len() && a[i].0 < b[j].0) {
-                out.push(a[i]);
-                i += 1;
-            } else if i == a.len() || b[j].0 < a[i].0 {
-                out.push((b[j].0, w * b[j].1));
-                j += 1;
-            } else {
-                out.push((a[i].0, a[i].1 + w * b[j].1));
-                i += 1;
-                j += 1;
-            }
+    /// w·self.
+    fn scaled(&self, w: f64) -> Form {
+        Form {
+            coefs: self.coefs.iter().map(|&(k, v)| (k, w * v)).collect(),
+            constant: w * self.constant,
         }
-        Form { coefs: out, constant: self.constant + w * other.constant }
     }
 
     /// Coefficients on entries fixed by one-entry equalities become constants (nothing
@@ -337,7 +324,7 @@ impl LinearElimination {
             let con = &problem.constraints[b.row];
             let beta = if b.sigma > 0.0 { con.lower } else { -con.upper };
             let f = row_form(con, b.sigma, Some(k));
-            let mut out = Form::default().add_scaled(&f, -1.0 / b.alpha);
+            let mut out = f.scaled(-1.0 / b.alpha);
             out.constant = beta / b.alpha;
             out
         };
@@ -507,7 +494,7 @@ impl LinearElimination {
                 forms.push((Form { coefs: f.coefs.clone(), constant: -con.lower }, false));
             }
             if con.upper.is_finite() {
-                let neg = Form::default().add_scaled(&f, -1.0);
+                let neg = f.scaled(-1.0);
                 forms.push((Form { constant: con.upper, ..neg }, false));
             }
         }
