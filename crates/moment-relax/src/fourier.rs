@@ -334,51 +334,27 @@ impl LinearElimination {
         for (k, lower, upper) in chosen {
             let lf: Vec<Form> = lower.iter().map(|b| bound_form(b, k)).collect();
             let uf: Vec<Form> = upper.iter().map(|b| bound_form(b, k)).collect();
+            let release = |released: &mut [bool]| {
+                for b in lower.iter().chain(&upper) {
+                    released[b.row] = true;
+                }
+            };
             if !lf.iter().chain(&uf).all(Form::is_finite) {
                 // A bound that overflows (a tiny coefficient of t) proves nothing.
-                for b in lower.iter().chain(&upper) {
-                    released[b.row] = true;
-                }
+                release(&mut released);
                 continue;
             }
-            // Lower bounds: None is t ≥ 0. A bound is dropped when a kept one dominates it
-            // (of two that dominate each other, the first stays).
+            // Lower bounds (None is t ≥ 0): L_q makes L_p redundant when L_q − L_p ≥ 0;
+            // upper ones: U_q makes U_p redundant when U_p − U_q ≥ 0.
             let zero = Form::default();
-            let form_of = |o: &Option<usize>| o.map_or(&zero, |p| &lf[p]);
-            let mut lows: Vec<Option<usize>> =
-                std::iter::once(None).chain((0..lf.len()).map(Some)).collect();
-            let mut p = 0;
-            while p < lows.len() {
-                let (fp, lp) = (form_of(&lows[p]), &lows);
-                let dominated = (0..lp.len()).any(|q| {
-                    let fq = form_of(&lp[q]);
-                    q != p && imp.implies_diff(fq, fp) && !(q > p && imp.implies_diff(fp, fq))
-                });
-                if dominated {
-                    lows.remove(p);
-                } else {
-                    p += 1;
-                }
-            }
-            let mut ups: Vec<usize> = (0..uf.len()).collect();
-            let mut p = 0;
-            while p < ups.len() {
-                let (fp, up) = (&uf[ups[p]], &ups);
-                let dominated = (0..up.len()).any(|q| {
-                    let fq = &uf[up[q]];
-                    q != p && imp.implies_diff(fp, fq) && !(q > p && imp.implies_diff(fq, fp))
-                });
-                if dominated {
-                    ups.remove(p);
-                } else {
-                    p += 1;
-                }
-            }
-            let rows = lower.len() + upper.len();
-            if lows.len() * ups.len() > rows {
-                for b in lower.iter().chain(&upper) {
-                    released[b.row] = true;
-                }
+            let form_of = |o: Option<usize>| o.map_or(&zero, |p| &lf[p]);
+            let lows = undominated(
+                std::iter::once(None).chain((0..lf.len()).map(Some)).collect(),
+                |q, p| imp.implies_diff(form_of(q), form_of(p)),
+            );
+            let ups = undominated((0..uf.len()).collect(), |q, p| imp.implies_diff(&uf[p], &uf[q]));
+            if lows.len() * ups.len() > lower.len() + upper.len() {
+                release(&mut released);
                 continue;
             }
             let mut pairs = Vec::with_capacity(lows.len() * ups.len());
@@ -668,6 +644,25 @@ impl LinearElimination {
         sol.y = y;
         sol
     }
+}
+
+/// `items` without those another one makes redundant (`dominates(q, p)`: q makes p
+/// redundant); of two that make each other redundant, the first stays.
+fn undominated<T: Copy>(mut items: Vec<T>, dominates: impl Fn(T, T) -> bool) -> Vec<T> {
+    let mut p = 0;
+    while p < items.len() {
+        let fp = items[p];
+        let dominated = items
+            .iter()
+            .enumerate()
+            .any(|(q, &fq)| q != p && dominates(fq, fp) && !(q > p && dominates(fp, fq)));
+        if dominated {
+            items.remove(p);
+        } else {
+            p += 1;
+        }
+    }
+    items
 }
 
 /// Merges repeated entries and low-rank terms that share a factor (w₁·sym(a b₁ᵀ) +
