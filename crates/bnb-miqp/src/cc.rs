@@ -201,8 +201,7 @@ impl CcSolver {
         let a: Vec<f64> = arows.into_iter().flatten().collect();
         let u: Vec<f64> = mat_rows(&problem.u).into_iter().flatten().collect();
         let core = LdpCore::new(
-            m,
-            rows.k.clone(),
+            &rows,
             m.min(n),
             settings.feas_tol,
             settings.dependence_tol,
@@ -290,7 +289,7 @@ impl CcSolver {
             |j, r| r.copy_from_slice(&a[j * n..(j + 1) * n]),
             &mut self.norms,
         );
-        self.tree.core.set_k(&self.rows.k);
+        self.tree.core.set_rows(&self.rows);
         self.tree.set_pairs(&problem.pairs);
         self.refresh_lcp(&problem.pairs);
         Ok(())
@@ -321,7 +320,7 @@ impl CcSolver {
         self.a_col.clone_from(&other.a_col);
         self.u.copy_from_slice(&other.u);
         self.b.copy_from_slice(&other.b);
-        self.tree.core.set_k(&self.rows.k);
+        self.tree.core.set_rows(&self.rows);
         self.tree.set_pairs(other.tree.pairs());
         if self.settings.lcp_heuristic {
             match (&mut self.lcp, &other.lcp) {

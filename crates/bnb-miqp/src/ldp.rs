@@ -16,6 +16,7 @@
 //! the node infeasible. All buffers are sized in [`LdpCore::new`]; nothing here allocates.
 
 use crate::ldl::Ldl;
+use crate::transform::LdpRows;
 
 /// Marker for "row not in the working set".
 pub(crate) const NONE: usize = usize::MAX;
@@ -31,6 +32,27 @@ pub(crate) enum NodeOutcome {
     BoundExceeded(f64),
     /// Iteration cap hit; the value is the last dual value (a valid lower bound).
     IterationLimit(f64),
+    /// The stationary point of the final working set could not be computed to the
+    /// feasibility tolerance, also after refactoring it from scratch with larger dependence
+    /// tolerances: the multipliers are so large (a nearly dependent working set) that
+    /// rounding alone exceeds the tolerance. Neither the point nor the dual value is usable.
+    Unreliable,
+}
+
+/// Dependence tolerances of the fresh restarts of a node whose stationary point was not
+/// accurate, as multiples of the configured one: the first only refactors (the factor
+/// drifted through its updates), the others also treat more nearly dependent rows as
+/// dependent (their pivots were above the tolerance by rounding only).
+const RESTART_DEP_SCALES: [f64; 3] = [1.0, 1e3, 1e6];
+
+/// Why a working-set walk stopped before a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Halt {
+    /// The iteration cap was hit.
+    IterationLimit,
+    /// A dual ray was found whose certificate does not hold to the tolerance (see
+    /// [`LdpCore::ray_proves_infeasible`]): rounding, not the data, ended the walk.
+    Unreliable,
 }
 
 /// A saved working set with its factor and multipliers (one per B&B depth).
@@ -39,6 +61,17 @@ pub(crate) struct Snapshot {
     w: Vec<usize>,
     mu: Vec<f64>,
     ldl: Ldl,
+}
+
+impl Halt {
+    /// The node outcome of a walk that halted with dual value `f` (a valid bound at an
+    /// iteration limit).
+    pub(crate) fn outcome(self, f: f64) -> NodeOutcome {
+        match self {
+            Halt::IterationLimit => NodeOutcome::IterationLimit(f),
+            Halt::Unreliable => NodeOutcome::Unreliable,
+        }
+    }
 }
 
 impl Snapshot {
@@ -54,6 +87,15 @@ pub(crate) struct LdpCore {
     m: usize,
     /// `K = M Mᵀ`, m×m row-major (rows of M normalized).
     k: Vec<f64>,
+    /// `M`, m×n row-major: the rows themselves, for the dual-ray certificates, whose
+    /// `Mᵀr` the Gram form only gives to √ε.
+    mrows: Vec<f64>,
+    /// Dimension n of y.
+    ny: usize,
+    /// Scratch of length n: `Mᵀr`.
+    ray: Vec<f64>,
+    /// `max(1, ‖d‖∞)`.
+    d_scale: f64,
     /// Right-hand side d (length m).
     d: Vec<f64>,
     /// Absolute feasibility tolerance for the current d.
@@ -86,24 +128,33 @@ pub(crate) struct LdpCore {
     node_iter: usize,
     /// Iterations accumulated since the last [`LdpCore::take_iterations`].
     pub(crate) iterations: usize,
+    /// Scratch of the restarts: the fixed rows (capacity m).
+    fixed_rows: Vec<usize>,
+    /// max |K_{j,W} μ_W − d_j| over the working set at the last [`Self::compute_slacks`].
+    w_resid: f64,
 }
 
 impl LdpCore {
-    /// `k` is `K = M Mᵀ` (m×m row-major) with normalized rows; `cap` bounds |W| (use
+    /// `rows` holds `M` (normalized rows) and `K = M Mᵀ`; `cap` bounds |W| (use
     /// `min(m, n)`: independent rows in Rⁿ).
     pub(crate) fn new(
-        m: usize,
-        k: Vec<f64>,
+        rows: &LdpRows,
         cap: usize,
         feas_tol: f64,
         dep_tol: f64,
         max_iter: usize,
     ) -> Self {
-        debug_assert_eq!(k.len(), m * m);
+        let m = rows.scale.len();
+        let ny = rows.n;
+        debug_assert_eq!(rows.k.len(), m * m);
         let cap = cap.max(1);
         Self {
             m,
-            k,
+            k: rows.k.clone(),
+            mrows: rows.mhat.clone(),
+            ny,
+            ray: vec![0.0; ny],
+            d_scale: 1.0,
             d: vec![0.0; m],
             tol: feas_tol,
             feas_tol,
@@ -120,6 +171,8 @@ impl LdpCore {
             dir: vec![0.0; cap],
             node_iter: 0,
             iterations: 0,
+            fixed_rows: Vec::with_capacity(m),
+            w_resid: 0.0,
         }
     }
 
@@ -127,10 +180,12 @@ impl LdpCore {
         self.m
     }
 
-    /// Replaces `K` (same m, rows normalized) without allocating. The working set is left
-    /// as is; every solve starts from [`LdpCore::start_with_fixed`], which refactors it.
-    pub(crate) fn set_k(&mut self, k: &[f64]) {
-        self.k.copy_from_slice(k);
+    /// Replaces `M` and `K` (same shape, rows normalized) without allocating. The working
+    /// set is left as is; every solve starts from [`LdpCore::start_with_fixed`], which
+    /// refactors it.
+    pub(crate) fn set_rows(&mut self, rows: &LdpRows) {
+        self.k.copy_from_slice(&rows.k);
+        self.mrows.copy_from_slice(&rows.mhat);
         self.ldl.forget_rhs();
     }
 
@@ -147,6 +202,7 @@ impl LdpCore {
         self.d.copy_from_slice(d);
         self.ldl.forget_rhs();
         let scale = d.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        self.d_scale = scale;
         self.tol = self.feas_tol * scale;
     }
 
@@ -227,9 +283,15 @@ impl LdpCore {
     fn compute_slacks(&mut self) {
         let n = self.ldl.len();
         crate::simd::slacks(&mut self.s, &self.d, &self.k, &self.w[..n], &self.mu[..n]);
+        // The working-set rows come out of the same sums: their slacks are the residuals of
+        // K_WW μ_W = d_W, kept for [`Self::accurate`] before they are taken as zero.
+        let mut resid = 0.0f64;
         for p in 0..n {
-            self.s[self.w[p]] = 0.0;
+            let j = self.w[p];
+            resid = resid.max(self.s[j].abs());
+            self.s[j] = 0.0;
         }
+        self.w_resid = resid;
     }
 
     fn dual_value(&self) -> f64 {
@@ -278,7 +340,7 @@ impl LdpCore {
     /// walks to the stationary point of the enlarged set. Returns false if the node is proven
     /// infeasible. A fixed row that is dependent on W and already satisfied is left out
     /// (it is implied) and true is returned.
-    pub(crate) fn add_row(&mut self, j: usize) -> Result<bool, ()> {
+    pub(crate) fn add_row(&mut self, j: usize) -> Result<bool, Halt> {
         let sj = self.slack_of(j);
         let fixed = self.fixed[j];
         // Sign of the multiplier's move: an equality above its value is pushed down.
@@ -309,7 +371,11 @@ impl LdpCore {
                 }
             }
             if block == NONE {
-                return Ok(false);
+                return if self.ray_proves_infeasible(j, sigma) {
+                    Ok(false)
+                } else {
+                    Err(Halt::Unreliable)
+                };
             }
             for p in 0..n {
                 self.mu[p] += t * self.dir[p];
@@ -323,15 +389,43 @@ impl LdpCore {
         Ok(true)
     }
 
-    fn bump(&mut self) -> Result<(), ()> {
+    fn bump(&mut self) -> Result<(), Halt> {
         self.node_iter += 1;
         self.iterations += 1;
-        if self.node_iter > self.max_iter { Err(()) } else { Ok(()) }
+        if self.node_iter > self.max_iter { Err(Halt::IterationLimit) } else { Ok(()) }
+    }
+
+    /// Checks the dual ray `r` of a dependent row j, `r_W = dir` (already signed) and
+    /// `r_j = σ`, as a Farkas certificate: with `r ≥ 0` on the inequality rows, every
+    /// feasible y has `rᵀd ≤ rᵀM y ≤ ‖Mᵀr‖ ‖y‖`, so `‖y‖ ≥ rᵀd / ‖Mᵀr‖`. The node is
+    /// reported infeasible only when that distance exceeds `max(1, ‖d‖∞) / feas_tol`:
+    /// nothing within the data's reach, to the tolerance, is feasible. `Mᵀr` is formed from
+    /// the rows (its rounding, about `ε Σ|r|`, is added): the Gram form would give it to √ε
+    /// only. A ray from a row that is dependent by rounding only, with the other rows nearly
+    /// dependent, fails this test.
+    fn ray_proves_infeasible(&mut self, j: usize, sigma: f64) -> bool {
+        let n = self.ldl.len();
+        let ny = self.ny;
+        self.ray.iter_mut().for_each(|v| *v = 0.0);
+        let mut rd = 0.0;
+        let mut r_sum = 0.0;
+        let rows = std::iter::once((j, sigma)).chain((0..n).map(|p| (self.w[p], self.dir[p])));
+        for (row, r) in rows {
+            // The ratio test lets free entries down to −1e-14: a certificate needs r ≥ 0.
+            let r = if self.fixed[row] || row == j { r } else { r.max(0.0) };
+            rd += r * self.d[row];
+            r_sum += r.abs();
+            let m = &self.mrows[row * ny..(row + 1) * ny];
+            self.ray.iter_mut().zip(m).for_each(|(v, a)| *v += r * a);
+        }
+        let norm = self.ray.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let e = norm + 2.0 * f64::EPSILON * r_sum;
+        rd > 0.0 && rd * self.feas_tol >= e * self.d_scale
     }
 
     /// From a dual-feasible μ on W, moves toward the stationary point of W, dropping free rows
     /// whose multiplier would turn negative, until the stationary point is dual feasible.
-    fn step_to_stationary(&mut self) -> Result<(), ()> {
+    fn step_to_stationary(&mut self) -> Result<(), Halt> {
         loop {
             let n = self.ldl.len();
             for p in 0..n {
@@ -381,7 +475,7 @@ impl LdpCore {
     pub(crate) fn start_with_fixed(
         &mut self,
         fixed_rows: impl Iterator<Item = usize>,
-    ) -> Result<bool, ()> {
+    ) -> Result<bool, Halt> {
         self.clear();
         let mut stale = false;
         for j in fixed_rows {
@@ -395,9 +489,19 @@ impl LdpCore {
                 stale = false;
             }
             // A dependent equality is implied when W already satisfies it; otherwise the
-            // null direction has no free multiplier to stop it: the rows are inconsistent.
-            if self.slack_of(j).abs() > self.tol {
-                return Ok(false);
+            // null direction has no free multiplier to stop it: the rows are inconsistent,
+            // if the ray says so to the tolerance.
+            let sj = self.slack_of(j);
+            if sj.abs() > self.tol {
+                let sigma = if sj > 0.0 { -1.0 } else { 1.0 };
+                let n = self.ldl.len();
+                self.ldl.dependent_direction(&mut self.dir);
+                self.dir[..n].iter_mut().for_each(|v| *v *= -sigma);
+                return if self.ray_proves_infeasible(j, sigma) {
+                    Ok(false)
+                } else {
+                    Err(Halt::Unreliable)
+                };
             }
         }
         if stale {
@@ -451,7 +555,83 @@ impl LdpCore {
 
     /// Runs the dual active-set iteration from the current stationary dual-feasible point.
     /// Stops early with [`NodeOutcome::BoundExceeded`] once the dual value is `≥ bound`.
+    ///
+    /// An optimal or bound-exceeding end is accepted only when its stationary point is
+    /// accurate ([`Self::accurate`]); otherwise the node is restarted from its fixed rows
+    /// with a fresh factor, at the dependence tolerances of [`RESTART_DEP_SCALES`], and
+    /// [`NodeOutcome::Unreliable`] is returned when none of them gives an accurate end.
     pub(crate) fn solve(&mut self, bound: f64) -> NodeOutcome {
+        let out = self.solve_once(bound);
+        self.checked(out, bound)
+    }
+
+    /// `out` if [`Self::trusted`], else the restarts of [`Self::solve`].
+    fn checked(&mut self, out: NodeOutcome, bound: f64) -> NodeOutcome {
+        if self.trusted(out) {
+            return out;
+        }
+        let dep_tol = self.dep_tol;
+        let mut result = NodeOutcome::Unreliable;
+        for scale in RESTART_DEP_SCALES {
+            self.dep_tol = dep_tol * scale;
+            let out = match self.restart_from_fixed() {
+                Ok(true) => self.solve_once(bound),
+                Ok(false) => NodeOutcome::Infeasible,
+                Err(halt) => halt.outcome(f64::NEG_INFINITY),
+            };
+            if self.trusted(out) {
+                result = out;
+                break;
+            }
+        }
+        self.dep_tol = dep_tol;
+        result
+    }
+
+    fn trusted(&self, out: NodeOutcome) -> bool {
+        match out {
+            NodeOutcome::Optimal(_) | NodeOutcome::BoundExceeded(_) => self.accurate(),
+            NodeOutcome::Unreliable => false,
+            NodeOutcome::Infeasible | NodeOutcome::IterationLimit(_) => true,
+        }
+    }
+
+    /// Whether the current working set's multipliers are a stationary, dual-feasible point
+    /// to the feasibility tolerance, with the rounding of that check included: the slacks
+    /// of the working-set rows, `K_{j,W} μ_W − d_j`, are taken as zero by the iteration, and
+    /// every other slack and the point `y = M_Wᵀ μ_W` carry an error of about `ε Σ|μ|`
+    /// (rows of unit norm). Both must stay below the tolerance for the point to mean
+    /// anything; a factor that drifted through many updates, or a nearly dependent row
+    /// accepted by rounding, shows up as a large residual or as huge multipliers. Both ends
+    /// it judges come right after [`Self::compute_slacks`], whose residual it reads: the
+    /// check costs O(|W|).
+    fn accurate(&self) -> bool {
+        let n = self.ldl.len();
+        let (mut mu_sum, mut min_free) = (0.0f64, f64::INFINITY);
+        for (&j, &mj) in self.w[..n].iter().zip(&self.mu[..n]) {
+            mu_sum += mj.abs();
+            if !self.fixed[j] {
+                min_free = min_free.min(mj);
+            }
+        }
+        // A realistic size of the rounding of one slack (not the worst-case n ε bound,
+        // which would reject well-posed vertices with multipliers of 10⁵).
+        let noise = 2.0 * f64::EPSILON * (mu_sum + self.d_scale);
+        min_free >= -noise && self.w_resid + noise <= self.tol
+    }
+
+    /// Empties the working set and refactors the node from its fixed rows alone (the
+    /// restart of [`Self::solve`]).
+    fn restart_from_fixed(&mut self) -> Result<bool, Halt> {
+        let mut rows = std::mem::take(&mut self.fixed_rows);
+        rows.clear();
+        rows.extend((0..self.m).filter(|&j| self.fixed[j]));
+        let out = self.start_with_fixed(rows.iter().copied());
+        self.fixed_rows = rows;
+        out
+    }
+
+    fn solve_once(&mut self, bound: f64) -> NodeOutcome {
         self.node_iter = 0;
         loop {
             self.compute_slacks();
@@ -477,7 +657,7 @@ impl LdpCore {
             match self.add_row(j) {
                 Ok(true) => {}
                 Ok(false) => return NodeOutcome::Infeasible,
-                Err(()) => return NodeOutcome::IterationLimit(self.dual_value()),
+                Err(halt) => return halt.outcome(self.dual_value()),
             }
             if self.bump().is_err() {
                 return NodeOutcome::IterationLimit(self.dual_value());
@@ -492,7 +672,9 @@ impl LdpCore {
         match self.add_row(j) {
             Ok(true) => self.solve(bound),
             Ok(false) => NodeOutcome::Infeasible,
-            Err(()) => NodeOutcome::IterationLimit(self.dual_value()),
+            Err(Halt::IterationLimit) => NodeOutcome::IterationLimit(self.dual_value()),
+            // The walk from the parent's working set went wrong: start the node afresh.
+            Err(Halt::Unreliable) => self.checked(NodeOutcome::Unreliable, bound),
         }
     }
 }

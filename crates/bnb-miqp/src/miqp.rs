@@ -123,8 +123,7 @@ impl MiqpSolver {
         let rows = LdpRows::new(&factor, &all);
         let m = all.len();
         let core = LdpCore::new(
-            m,
-            rows.k.clone(),
+            &rows,
             m.min(n),
             settings.feas_tol,
             settings.dependence_tol,

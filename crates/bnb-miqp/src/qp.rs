@@ -37,6 +37,10 @@ pub enum QpStatus {
     Infeasible,
     /// [`QpSettings::max_iterations`] was reached.
     IterationLimit,
+    /// The active rows are so nearly dependent that their multipliers, and with them the
+    /// point, cannot be computed to [`QpSettings::feas_tol`], also after refactoring with
+    /// larger dependence tolerances. No solution is returned: scale or regularize the rows.
+    NumericalError,
 }
 
 /// Result of [`DenseQp::solve`].
@@ -111,8 +115,7 @@ impl DenseQp {
         let rows = LdpRows::new(&factor, &all);
         let m = mi + me;
         let core = LdpCore::new(
-            m,
-            rows.k.clone(),
+            &rows,
             m.min(n),
             settings.feas_tol,
             settings.dependence_tol,
@@ -208,8 +211,8 @@ impl DenseQp {
         let mi = self.mi;
         let feasible = match self.core.start_with_fixed(mi..m) {
             Ok(f) => f,
-            Err(()) => {
-                return self.finish(NodeOutcome::IterationLimit(f64::NAN), it0);
+            Err(halt) => {
+                return self.finish(halt.outcome(f64::NAN), it0);
             }
         };
         if !feasible {
@@ -280,6 +283,7 @@ impl DenseQp {
             NodeOutcome::IterationLimit(_) | NodeOutcome::BoundExceeded(_) => {
                 sol.status = QpStatus::IterationLimit
             }
+            NodeOutcome::Unreliable => sol.status = QpStatus::NumericalError,
         }
         if sol.status == QpStatus::Optimal {
             self.warm.clear();

@@ -9,13 +9,16 @@ use serde::{Deserialize, Serialize};
 pub enum BnbStatus {
     /// The returned point is optimal within the gap settings; `lower_bound` proves it.
     Optimal,
-    /// No feasible point exists (every branch proven infeasible); the point is NaN.
+    /// No feasible point exists within reach of the data (every branch proven infeasible
+    /// by a dual ray showing that a feasible point, if any, lies farther than
+    /// `max(1, ‖d‖∞)/feas_tol` in the scaled metric); the point is NaN.
     Infeasible,
     /// [`crate::BnbSettings::max_nodes`] was reached: the point is the best found (NaN if
     /// none) and `lower_bound` is a proven bound over the unexplored nodes.
     NodeLimit,
-    /// A node QP hit its iteration cap; the point (if any) is feasible but optimality is not
-    /// proven. `lower_bound` is still valid.
+    /// A node QP hit its iteration cap, or its working set was too nearly dependent for its
+    /// point or bound to be computed to the tolerance (also after refactoring); the point (if
+    /// any) is feasible but optimality is not proven. `lower_bound` is still valid.
     Failed,
 }
 

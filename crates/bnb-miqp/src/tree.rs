@@ -255,14 +255,15 @@ impl PairTree {
                 self.core.solve(thr)
             }
             Ok(false) => NodeOutcome::Infeasible,
-            Err(()) => NodeOutcome::IterationLimit(f64::NEG_INFINITY),
+            Err(halt) => halt.outcome(f64::NEG_INFINITY),
         };
         if let NodeOutcome::Optimal(_) = root {
             self.root_w.clear();
             let (w, _) = self.core.working_set();
             self.root_w.extend(w.iter().copied().filter(|&j| !self.base_fixed.contains(&j)));
         }
-        self.process(root, 0, &mut failed, &mut min_open);
+        // ½‖y‖² ≥ 0 bounds the root.
+        self.process(root, 0, 0.0, &mut failed, &mut min_open);
         let mut node_limit = false;
         while let Some(e) = self.stack.pop() {
             let thr = self.threshold();
@@ -283,7 +284,7 @@ impl PairTree {
             self.set_fixed_flags(e.depth);
             self.nodes += 1;
             let out = self.core.fix_and_solve(e.row, thr);
-            self.process(out, e.depth, &mut failed, &mut min_open);
+            self.process(out, e.depth, e.bound, &mut failed, &mut min_open);
         }
         let lb = self.inc_f.min(self.min_pruned).min(min_open);
         let status = if failed {
@@ -298,9 +299,21 @@ impl PairTree {
         TreeResult { status, lower_bound: lb }
     }
 
-    fn process(&mut self, out: NodeOutcome, depth: usize, failed: &mut bool, min_open: &mut f64) {
+    /// `bound` is the node's lower bound known before it was solved.
+    fn process(
+        &mut self,
+        out: NodeOutcome,
+        depth: usize,
+        bound: f64,
+        failed: &mut bool,
+        min_open: &mut f64,
+    ) {
         match out {
             NodeOutcome::Infeasible => {}
+            NodeOutcome::Unreliable => {
+                *failed = true;
+                *min_open = min_open.min(bound);
+            }
             NodeOutcome::BoundExceeded(f) => self.min_pruned = self.min_pruned.min(f),
             NodeOutcome::IterationLimit(f) => {
                 *failed = true;
