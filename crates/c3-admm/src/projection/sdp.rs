@@ -50,6 +50,7 @@ mod round;
 
 use std::time::Instant;
 
+use bnb_miqp::{BnbSettings, BnbStatus, CcSolver};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
 use moment_relax::{
@@ -974,6 +975,10 @@ impl SdpProjection {
     /// scale). At σ = 0.5 pivoting targets reach forces of 10²–10³ beside states of order 1
     /// under weights 1000 and 1, and every one of the 33 sdp-tight SDPs that failed in a
     /// 2800-step run (seed 10) failed both ways unscaled but solved scaled, with η ≤ 5e-8.
+    /// Last, scaled to the magnitudes of the projection itself, from the exact B&B (tens of
+    /// microseconds, only here): the target's magnitudes miss when the projection lands far
+    /// from it, as with multipliers of 30–40 for targets of at most 3 (a random problem with
+    /// dependent rows failed all three other ways and solved this one, residuals 6e-8).
     /// `offset`: the number of s leading the POP variables of `sdp`.
     fn retry_failed(
         &self,
@@ -1002,7 +1007,26 @@ impl SdpProjection {
                 return (Some(s), true);
             }
         }
+        if let Some(v) = self.exact_projection(z) {
+            let d = self.variable_scales(&v, offset);
+            if let Ok(scaled) = sdp.scale_block(0, &d)
+                && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
+                && s.status != SdpStatus::Failed
+            {
+                s.unscale_block(0, &d);
+                if s.evaluate(sdp).is_ok() {
+                    return (Some(s), true);
+                }
+            }
+        }
         (sol, false)
+    }
+
+    /// The exact projection of `z` by branch and bound on the pairs, if it finds one.
+    fn exact_projection(&self, z: &[f64]) -> Option<Vec<f64>> {
+        let mut exact = CcSolver::new(&self.setup.cc_problem(), BnbSettings::default()).ok()?;
+        let sol = exact.solve(z).ok()?;
+        (sol.status == BnbStatus::Optimal).then(|| sol.v.clone())
     }
 
     /// max(1, |·|) of the target's value of every variable of the moment block's basis

@@ -15,7 +15,7 @@
 //! report says so.
 
 use bnb_miqp::{
-    BnbSettings, BnbStatus, CcProblem, CcSolver, DenseQp, QpProblem, QpSettings, QpStatus,
+    BnbSettings, BnbStatus, CcProblem, CcSolver, DenseQp, PairSide, QpProblem, QpSettings, QpStatus,
 };
 use faer::Mat;
 
@@ -298,9 +298,16 @@ impl ModeRounder {
         }
         let sol = self.exact.as_mut()?.solve(z).ok()?;
         self.exact_infeasible = sol.status == BnbStatus::Infeasible;
-        let delta = sol.v.clone();
-        if !delta.iter().all(|v| v.is_finite()) || !self.accept(&delta) {
+        let mut delta = sol.v.clone();
+        let mode: Vec<bool> = sol.mode.iter().map(|s| *s != PairSide::SecondZero).collect();
+        if !delta.iter().all(|v| v.is_finite()) {
             return None;
+        }
+        if !self.accept(&delta) {
+            // The B&B's point is complementary to its relative tolerance: with multipliers
+            // in the hundreds a residual wᵢ of 1e-9 already gives a product above the
+            // absolute feas_tol. Its mode's QP holds λᵢ = 0 exactly and wᵢ = 0 refined.
+            delta = self.solve_mode(z, &mode)?;
         }
         let objective = self.objective(&delta, z);
         let lambda_zero = (0..self.nl)

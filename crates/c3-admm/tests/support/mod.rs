@@ -232,9 +232,22 @@ pub fn load_projections(file: &str) -> Vec<(ProjectionProblem, f64)> {
 
 /// The exact projection optimum by bnb-miqp's complementarity branch and bound.
 pub fn exact_optimum(p: &ProjectionProblem) -> f64 {
+    exact_projection(p).0
+}
+
+/// The exact projection optimum and max(λ, w) at its point (−∞ without one).
+pub fn exact_projection(p: &ProjectionProblem) -> (f64, f64) {
     let mut solver =
         CcSolver::new(&p.setup().cc_problem(), BnbSettings::default()).expect("B&B setup");
-    solver.solve(p.z()).expect("B&B").objective
+    let sol = solver.solve(p.z()).expect("B&B");
+    let (n_x, nl) = (p.setup().dims.n_x, p.setup().dims.n_lambda);
+    let largest = if sol.v.iter().all(|v| v.is_finite()) {
+        let w = p.setup().slack(&sol.v);
+        sol.v[n_x..n_x + nl].iter().chain(&w).fold(f64::NEG_INFINITY, |a, &v| a.max(v))
+    } else {
+        f64::NEG_INFINITY
+    };
+    (sol.objective, largest)
 }
 
 /// A seeded random projection with dense rows (every clique is all the variables): E, F, H and
