@@ -30,7 +30,8 @@ pub(crate) enum NodeOutcome {
     Infeasible,
     /// The dual value reached the given bound; the value is that (valid) lower bound.
     BoundExceeded(f64),
-    /// Iteration cap hit; the value is the last dual value (a valid lower bound).
+    /// Iteration cap hit; the value is the last dual value, which is no bound on the node
+    /// (the walk stopped between stationary points).
     IterationLimit(f64),
     /// The stationary point of the final working set could not be computed to the
     /// feasibility tolerance, also after refactoring it from scratch with larger dependence
@@ -565,6 +566,11 @@ impl LdpCore {
         self.checked(out, bound)
     }
 
+    /// The restarts of [`Self::solve`] for a node whose start was [`Halt::Unreliable`].
+    pub(crate) fn recover(&mut self, bound: f64) -> NodeOutcome {
+        self.checked(NodeOutcome::Unreliable, bound)
+    }
+
     /// `out` if [`Self::trusted`], else the restarts of [`Self::solve`].
     fn checked(&mut self, out: NodeOutcome, bound: f64) -> NodeOutcome {
         if self.trusted(out) {
@@ -620,6 +626,15 @@ impl LdpCore {
         min_free >= -noise && self.w_resid + noise <= self.tol
     }
 
+    /// About how far ½ μᵀd_W may be from the dual value of the true stationary point: half
+    /// of Σ|μ| times the residual and rounding of one slack ([`Self::accurate`]'s terms).
+    fn dual_error(&self) -> f64 {
+        let n = self.ldl.len();
+        let mu_sum: f64 = self.mu[..n].iter().map(|v| v.abs()).sum();
+        let noise = 2.0 * f64::EPSILON * (mu_sum + self.d_scale);
+        0.5 * mu_sum * (self.w_resid + noise)
+    }
+
     /// Empties the working set and refactors the node from its fixed rows alone (the
     /// restart of [`Self::solve`]).
     fn restart_from_fixed(&mut self) -> Result<bool, Halt> {
@@ -636,8 +651,10 @@ impl LdpCore {
         loop {
             self.compute_slacks();
             let f = self.dual_value();
-            if f >= bound {
-                return NodeOutcome::BoundExceeded(f);
+            // A prune needs the value less its error: ½ μᵀd_W is off by about ½ Σ|μ| times
+            // the error of a slack (1e-2 at f ≈ 1e6 seen, far above a relative gap of 1e-9).
+            if f >= bound && f - self.dual_error() >= bound {
+                return NodeOutcome::BoundExceeded(f - self.dual_error());
             }
             let mut best = self.tol;
             let mut j = NONE;

@@ -1,7 +1,7 @@
 //! [`DenseQp`]: a dense, warm-startable dual active-set solver for small strictly convex QPs.
 
 use crate::error::{check_len, check_shape};
-use crate::ldp::{LdpCore, NodeOutcome};
+use crate::ldp::{Halt, LdpCore, NodeOutcome};
 use crate::transform::{Factor, LdpRows, mat_rows};
 use crate::{BnbError, QpSettings};
 use faer::Mat;
@@ -211,6 +211,10 @@ impl DenseQp {
         let mi = self.mi;
         let feasible = match self.core.start_with_fixed(mi..m) {
             Ok(f) => f,
+            Err(Halt::Unreliable) => {
+                let out = self.core.recover(f64::INFINITY);
+                return self.finish(out, it0);
+            }
             Err(halt) => {
                 return self.finish(halt.outcome(f64::NAN), it0);
             }

@@ -13,7 +13,7 @@
 //! [`PairTree::new`].
 
 use crate::BnbSettings;
-use crate::ldp::{LdpCore, NONE, NodeOutcome, Snapshot};
+use crate::ldp::{Halt, LdpCore, NONE, NodeOutcome, Snapshot};
 
 /// How a tree search ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -219,11 +219,13 @@ impl PairTree {
         let base = std::mem::take(&mut self.base_fixed);
         let ok = self.core.start_with_fixed(base.iter().chain(rows).copied());
         self.base_fixed = base;
-        if ok != Ok(true) {
-            return false;
-        }
         let thr = self.threshold();
-        match self.core.solve(thr) {
+        let out = match ok {
+            Ok(true) => self.core.solve(thr),
+            Err(Halt::Unreliable) => self.core.recover(thr),
+            Ok(false) | Err(Halt::IterationLimit) => return false,
+        };
+        match out {
             NodeOutcome::Optimal(f) if f < self.inc_f && self.is_resolved() => {
                 self.take_incumbent(f);
                 true
@@ -255,6 +257,10 @@ impl PairTree {
                 self.core.solve(thr)
             }
             Ok(false) => NodeOutcome::Infeasible,
+            Err(Halt::Unreliable) => {
+                let thr = self.threshold();
+                self.core.recover(thr)
+            }
             Err(halt) => halt.outcome(f64::NEG_INFINITY),
         };
         if let NodeOutcome::Optimal(_) = root {
@@ -315,9 +321,10 @@ impl PairTree {
                 *min_open = min_open.min(bound);
             }
             NodeOutcome::BoundExceeded(f) => self.min_pruned = self.min_pruned.min(f),
-            NodeOutcome::IterationLimit(f) => {
+            // The dual value of a walk stopped midway is no bound: the node's own is.
+            NodeOutcome::IterationLimit(_) => {
                 *failed = true;
-                *min_open = min_open.min(f);
+                *min_open = min_open.min(bound);
             }
             NodeOutcome::Optimal(f) => match self.branch_pair() {
                 None => {

@@ -7,7 +7,7 @@
 
 mod support;
 
-use bnb_miqp::{BnbSettings, BnbStatus, CcProblem, CcSolver};
+use bnb_miqp::{BnbSettings, BnbStatus, CcProblem, CcSolution, CcSolver};
 use faer::Mat;
 use rand::Rng;
 use support::{c3_problem, enumerate_cc, rel_diff, rng, violations, weighted};
@@ -63,8 +63,8 @@ fn dependent_instance(
 /// The solver's answer is honest: a returned point (the optimum, or the incumbent of a
 /// failed search) is feasible and complementary (to the tolerance, in units of the data)
 /// and has the reported objective; an infeasible solve returns no point.
-fn check_honest(p: &CcProblem, z: &[f64], label: &str) -> BnbStatus {
-    let mut solver = CcSolver::new(p, BnbSettings::default()).expect("setup");
+fn check_honest(p: &CcProblem, z: &[f64], settings: &BnbSettings, label: &str) -> CcSolution {
+    let mut solver = CcSolver::new(p, settings.clone()).expect("setup");
     let sol = solver.solve(z).expect("solve").clone();
     let has_point = sol.v.iter().all(|v| v.is_finite());
     assert!(has_point || sol.v.iter().all(|v| v.is_nan()), "{label}: a partial point");
@@ -83,14 +83,15 @@ fn check_honest(p: &CcProblem, z: &[f64], label: &str) -> BnbStatus {
         assert!(rel_diff(f, sol.objective) <= 1e-9, "{label}: {f} vs {}", sol.objective);
         assert!(sol.lower_bound <= sol.objective, "{label}");
     }
-    sol.status
+    sol
 }
 
 #[test]
 fn recorded_dependent_rows_give_no_infeasible_point() {
     for (k, text) in RECORDED.iter().enumerate() {
         let (p, z) = parse(text);
-        let status = check_honest(&p, &z, &format!("recorded #{k}"));
+        let status =
+            check_honest(&p, &z, &BnbSettings::default(), &format!("recorded #{k}")).status;
         // Neither has a point within reach of the data: the first not even without the
         // pairs, the second only with ‖x‖ near 10¹⁸ (its sum row differs from the sum of
         // the two rows by rounding). The oracle agrees.
@@ -99,9 +100,10 @@ fn recorded_dependent_rows_give_no_infeasible_point() {
     }
 }
 
-#[test]
-fn dependent_rows_match_the_enumeration() {
-    let mut r = rng(41);
+/// 4000 random instances: an optimum matches the oracle's, an infeasibility is the oracle's,
+/// and every bound, also of a failed search, stays below the oracle's optimum.
+fn match_the_enumeration(settings: &BnbSettings, seed: u64) -> (usize, usize) {
+    let mut r = rng(seed);
     let (mut optimal, mut failed) = (0, 0);
     let cases = 4000;
     for k in 0..cases {
@@ -109,13 +111,16 @@ fn dependent_rows_match_the_enumeration() {
             (r.random_range(1..=3), r.random_range(1..=2), r.random_range(0..=2));
         let (p, z) = dependent_instance(&mut r, nx, n_free, nu);
         let label = format!("dependent #{k} ({nx}, {n_free}, {nu})");
-        let status = check_honest(&p, &z, &label);
+        let sol = check_honest(&p, &z, settings, &label);
         let oracle = enumerate_cc(&p, &z);
-        match status {
+        if let Some((g, _)) = &oracle {
+            let lb = sol.lower_bound;
+            assert!(lb <= g + 1e-8 * (1.0 + g.abs()), "{label}: bound {lb} above the oracle's {g}");
+        }
+        match sol.status {
             BnbStatus::Optimal => {
                 optimal += 1;
-                let mut solver = CcSolver::new(&p, BnbSettings::default()).expect("setup");
-                let f = solver.solve(&z).expect("solve").objective;
+                let f = sol.objective;
                 let (g, _) = oracle.unwrap_or_else(|| panic!("{label}: the oracle finds none"));
                 assert!(rel_diff(f, g) <= 1e-6, "{label}: {f} vs the oracle's {g}");
             }
@@ -125,6 +130,21 @@ fn dependent_rows_match_the_enumeration() {
             _ => failed += 1,
         }
     }
-    assert!(optimal >= cases / 4, "only {optimal} of {cases} optimal");
-    assert!(failed <= cases / 50, "{failed} of {cases} failed");
+    (optimal, failed)
+}
+
+#[test]
+fn dependent_rows_match_the_enumeration() {
+    let (optimal, failed) = match_the_enumeration(&BnbSettings::default(), 41);
+    assert!(optimal >= 1000, "only {optimal} of 4000 optimal");
+    assert!(failed <= 80, "{failed} of 4000 failed");
+}
+
+/// With node QPs cut off after 6 working-set changes many searches fail: the dual value of a
+/// walk stopped midway is no bound, so the failed searches report their nodes' own bounds.
+#[test]
+fn searches_stopped_by_the_iteration_cap_keep_valid_bounds() {
+    let settings = BnbSettings { max_qp_iterations: 6, ..BnbSettings::default() };
+    let (_, failed) = match_the_enumeration(&settings, 7);
+    assert!(failed >= 20, "only {failed} of 4000 hit the cap");
 }
