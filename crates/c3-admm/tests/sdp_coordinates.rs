@@ -8,8 +8,8 @@
 
 mod support;
 
-use c3_admm::ProjectionProblem;
 use c3_admm::projection::sdp::{SdpProjection, SdpRelaxationKind, SdpSettings};
+use c3_admm::{ProjectionProblem, ProjectionStatus};
 use moment_relax::SdpStatus;
 use proptest::prelude::*;
 
@@ -26,23 +26,24 @@ struct Solve {
 
 /// Solves with the given settings. Random problems with dependent rows and multipliers in
 /// the hundreds make the IPM fail now and then even after its retries; such a failure must
-/// be honest (the SDP's status says so, the projection still reports what it found), and
-/// `sdp-lcp`'s SDP, which has no big-M, is never called infeasible.
+/// be honest (the SDP's status says so, the projection still reports what it found, never
+/// that the projection is infeasible), and the SDP is never called infeasible unless it is
+/// `sdp-miqp`'s with an M below the optimum's λ or w (`big_m_cuts`).
 fn solve(
     p: &ProjectionProblem,
     kind: SdpRelaxationKind,
-    reduce: bool,
-    chordal: bool,
-    eliminate_s: bool,
+    (reduce, chordal, eliminate_s): (bool, bool, bool),
+    big_m_cuts: bool,
 ) -> Solve {
     let settings = SdpSettings { reduce, chordal, eliminate_s, ..SdpSettings::default() };
     let mut proj = SdpProjection::new(p.setup().clone(), kind, settings).expect("setup");
     let rep = proj.solve(p.z());
     let what = format!("{kind:?} reduce={reduce} chordal={chordal} eliminate_s={eliminate_s}");
     let solved = matches!(rep.sdp_status, SdpStatus::Optimal | SdpStatus::Inaccurate);
-    if kind == SdpRelaxationKind::Lcp {
+    if kind == SdpRelaxationKind::Lcp || !big_m_cuts {
         assert_ne!(rep.sdp_status, SdpStatus::Infeasible, "{what}");
     }
+    assert_ne!(rep.status, ProjectionStatus::Infeasible, "{what}");
     if solved {
         assert!(rep.status.is_success(), "{what}: {:?}", rep.status);
         // The reported residuals are those of the SDP of `sdp_size` (with s eliminated: of
@@ -59,23 +60,30 @@ fn solve(
 }
 
 /// The solves that succeed agree on the SDP value (to the IPM's tolerance) and on the
-/// certified bound, no bound exceeds the exact optimum, at most `max_failed[k]` of the five
-/// solves of `KINDS[k]` fail, and the reduced SDP is never larger. Returns the side of
-/// `sdp-lcp`'s reduced X, if reduced.
+/// certified bound, no bound exceeds the exact optimum, at most one of a kind's five solves
+/// fails (any of sdp-miqp's when `big_m_cuts`, none when `strict`), and the reduced SDP is
+/// never larger. Returns the side of `sdp-lcp`'s reduced X, if reduced.
 fn agree(
     p: &ProjectionProblem,
     opt: f64,
     what: &str,
-    max_failed: [usize; 2],
+    strict: bool,
+    big_m_cuts: bool,
 ) -> Result<Option<usize>, String> {
     let mut side = None;
-    for (kind, max_failed) in KINDS.into_iter().zip(max_failed) {
-        let full = solve(p, kind, false, false, false);
-        let red = solve(p, kind, true, false, false);
-        let ch = solve(p, kind, true, true, false);
+    for kind in KINDS {
+        let max_failed = match (strict, kind == SdpRelaxationKind::Miqp && big_m_cuts) {
+            (true, _) => 0,
+            (false, true) => 5,
+            (false, false) => 1,
+        };
+        let run = |settings| solve(p, kind, settings, big_m_cuts);
+        let full = run((false, false, false));
+        let red = run((true, false, false));
+        let ch = run((true, true, false));
         // s projected out, in coordinates and in δ (the setting only acts on sdp-miqp).
-        let el = solve(p, kind, true, true, true);
-        let el_full = solve(p, kind, false, false, true);
+        let el = run((true, true, true));
+        let el_full = run((false, false, true));
         if full.reduced {
             return Err(format!("{what} {kind:?}: reduce = false still reduced"));
         }
@@ -106,10 +114,9 @@ fn agree(
             .iter()
             .filter_map(|(name, s)| s.value.map(|d| (*name, d, s.lower_bound)))
             .collect();
-        if let Some(&(ref_name, d_ref, lb_ref)) = solved.first() {
-            let tol = 1e-6 * (1.0 + d_ref.abs());
-            for &(name, d, lb) in &solved[1..] {
-                if (d_ref - d).abs() > tol {
+        for (k, &(ref_name, d_ref, lb_ref)) in solved.iter().enumerate() {
+            for &(name, d, lb) in &solved[k + 1..] {
+                if (d_ref - d).abs() > 1e-6 * (1.0 + d_ref.abs()) {
                     return Err(format!(
                         "{what} {kind:?}: {name} SDP value {d} vs {d_ref} ({ref_name})"
                     ));
@@ -138,8 +145,8 @@ fn public_projections_match_the_relaxation_in_delta() {
     {
         let cases = support::load_projections(file);
         for (k, (p, opt)) in cases.iter().enumerate().step_by(2) {
-            let side =
-                agree(p, *opt, &format!("{file}[{k}]"), [0, 0]).unwrap_or_else(|e| panic!("{e}"));
+            let side = agree(p, *opt, &format!("{file}[{k}]"), true, false)
+                .unwrap_or_else(|e| panic!("{e}"));
             // Pivoting's [E H] has rank 6 of 10: X over [1, λ, w_B] has side 1 + 10 + 6, and
             // Proposition 2's Y over [1, s, λ, w_B] splits into that block and ones of [1, s];
             // with s projected out only the first is left.
@@ -243,8 +250,8 @@ proptest! {
         prop_assume!(opt.is_finite());
         // A λ or w of the optimum above M: the big-M model cuts the optimum off, and its SDP
         // may well be infeasible (sdp-miqp then certifies no bound).
-        let miqp_failures = if largest >= p.setup().big_m { 5 } else { 1 };
-        agree(&p, opt, "random", [1, miqp_failures]).map_err(TestCaseError::fail)?;
+        let big_m_cuts = largest >= p.setup().big_m;
+        agree(&p, opt, "random", false, big_m_cuts).map_err(TestCaseError::fail)?;
         let settings = SdpSettings::default();
         let proj = SdpProjection::new(p.setup().clone(), SdpRelaxationKind::Lcp, settings)
             .expect("setup");

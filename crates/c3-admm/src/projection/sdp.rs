@@ -1009,9 +1009,10 @@ impl SdpProjection {
         }
         if let Some(v) = self.exact_projection(z) {
             let d = self.variable_scales(&v, offset);
+            // A complementary point exists, so only a solved SDP is an answer here.
             if let Ok(scaled) = sdp.scale_block(0, &d)
                 && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
-                && s.status != SdpStatus::Failed
+                && matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
             {
                 s.unscale_block(0, &d);
                 if s.evaluate(sdp).is_ok() {

@@ -2,7 +2,7 @@
 //! linearizations shipped in `data/`.
 #![allow(dead_code, unreachable_pub)]
 
-use bnb_miqp::CcSolver;
+use bnb_miqp::{BnbStatus, CcSolver};
 use c3_admm::{
     BlockWeights, BnbSettings, C3Costs, C3Options, C3Problem, ProjectionProblem, Weight,
 };
@@ -235,11 +235,15 @@ pub fn exact_optimum(p: &ProjectionProblem) -> f64 {
     exact_projection(p).0
 }
 
-/// The exact projection optimum and max(λ, w) at its point (−∞ without one).
+/// The exact projection optimum and max(λ, w) at its point: (+∞, −∞) without a proven
+/// optimum (an infeasible or failed search).
 pub fn exact_projection(p: &ProjectionProblem) -> (f64, f64) {
     let mut solver =
         CcSolver::new(&p.setup().cc_problem(), BnbSettings::default()).expect("B&B setup");
     let sol = solver.solve(p.z()).expect("B&B");
+    if sol.status != BnbStatus::Optimal {
+        return (f64::INFINITY, f64::NEG_INFINITY);
+    }
     let (n_x, nl) = (p.setup().dims.n_x, p.setup().dims.n_lambda);
     let largest = if sol.v.iter().all(|v| v.is_finite()) {
         let w = p.setup().slack(&sol.v);
