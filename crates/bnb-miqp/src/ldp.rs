@@ -620,9 +620,7 @@ impl LdpCore {
                 min_free = min_free.min(mj);
             }
         }
-        // A realistic size of the rounding of one slack (not the worst-case n ε bound,
-        // which would reject well-posed vertices with multipliers of 10⁵).
-        let noise = 2.0 * f64::EPSILON * (mu_sum + self.d_scale);
+        let noise = self.slack_rounding(mu_sum);
         min_free >= -noise && self.w_resid + noise <= self.tol
     }
 
@@ -631,8 +629,14 @@ impl LdpCore {
     fn dual_error(&self) -> f64 {
         let n = self.ldl.len();
         let mu_sum: f64 = self.mu[..n].iter().map(|v| v.abs()).sum();
-        let noise = 2.0 * f64::EPSILON * (mu_sum + self.d_scale);
-        0.5 * mu_sum * (self.w_resid + noise)
+        0.5 * mu_sum * (self.w_resid + self.slack_rounding(mu_sum))
+    }
+
+    /// The rounding of one slack `K_{j,W} μ_W − d_j` for multipliers summing to `mu_sum` in
+    /// absolute value: a realistic size, not the worst-case n ε bound, which would reject
+    /// well-posed vertices with multipliers of 10⁵.
+    fn slack_rounding(&self, mu_sum: f64) -> f64 {
+        2.0 * f64::EPSILON * (mu_sum + self.d_scale)
     }
 
     /// Empties the working set and refactors the node from its fixed rows alone (the

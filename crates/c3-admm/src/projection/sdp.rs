@@ -996,31 +996,37 @@ impl SdpProjection {
             return (retry, true);
         }
         let d = self.variable_scales(z, offset);
-        if let Ok(scaled) = sdp.scale_block(0, &d)
-            && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
-            && s.status != SdpStatus::Failed
-        {
-            s.unscale_block(0, &d);
-            // The scaled problem has the original's shapes; were the evaluation to fail, the
-            // figures would be the scaled solve's, and the solution is not used.
-            if s.evaluate(sdp).is_ok() {
-                return (Some(s), true);
-            }
+        if let Some(s) = self.solve_scaled(sdp, &d, |st| st != SdpStatus::Failed) {
+            return (Some(s), true);
         }
         if let Some(v) = self.exact_projection(z) {
             let d = self.variable_scales(&v, offset);
             // A complementary point exists, so only a solved SDP is an answer here.
-            if let Ok(scaled) = sdp.scale_block(0, &d)
-                && let Ok(mut s) = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled)
-                && matches!(s.status, SdpStatus::Optimal | SdpStatus::Inaccurate)
-            {
-                s.unscale_block(0, &d);
-                if s.evaluate(sdp).is_ok() {
-                    return (Some(s), true);
-                }
+            let solved = |st| matches!(st, SdpStatus::Optimal | SdpStatus::Inaccurate);
+            if let Some(s) = self.solve_scaled(sdp, &d, solved) {
+                return (Some(s), true);
             }
         }
         (sol, false)
+    }
+
+    /// `sdp` solved in the variables X = D X̃ D of its moment block, D = diag(`d`), and
+    /// mapped back, if its status passes `accept`.
+    fn solve_scaled(
+        &self,
+        sdp: &SdpProblem,
+        d: &[f64],
+        accept: impl Fn(SdpStatus) -> bool,
+    ) -> Option<moment_relax::SdpSolution> {
+        let scaled = sdp.scale_block(0, d).ok()?;
+        let mut s = NativeIpm::new(self.settings.ipm.clone()).solve(&scaled).ok()?;
+        if !accept(s.status) {
+            return None;
+        }
+        s.unscale_block(0, d);
+        // The scaled problem has the original's shapes; were the evaluation to fail, the
+        // figures would be the scaled solve's, and the solution is not used.
+        s.evaluate(sdp).is_ok().then_some(s)
     }
 
     /// The exact projection of `z` by branch and bound on the pairs, if it finds one.
